@@ -1,0 +1,222 @@
+"""Records that flow into and out of a planner (both the proposed one and the baseline).
+
+All coordinates are Frenet coordinates of the road's reference line: ``s`` is the arc length
+along it [m], ``l`` the signed lateral offset [m], positive to the left. Derivatives marked
+``dl`` / ``ddl`` / ``dddl`` are spatial derivatives with respect to ``s`` (the paper's
+``l'``, ``l''``, ``l'''``), not time derivatives.
+
+The records are frozen; arrays inside them are treated as read-only by every consumer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+
+class PlanStatus(StrEnum):
+    """Outcome of one planning cycle."""
+
+    OK = "ok"  # a fresh plan inside a feasible corridor
+    FALLBACK = "fallback"  # QP infeasible / failed: previous plan shifted, or keep lane
+    BLOCKED = "blocked"  # no collision-free rough path: keep lane and request a stop
+
+
+class PlannerInputError(ValueError):
+    """A planner input is malformed (NaN, negative size, ...). The message names the field."""
+
+
+def _require_finite(record: object, names: tuple[str, ...] | None = None) -> None:
+    """Raise :class:`PlannerInputError` naming the first non-finite float field of ``record``."""
+    kind = type(record).__name__
+    for f in fields(record):  # type: ignore[arg-type]
+        if names is not None and f.name not in names:
+            continue
+        value = getattr(record, f.name)
+        if isinstance(value, float | int) and not math.isfinite(value):
+            raise PlannerInputError(f"{kind}.{f.name} is {value!r}; expected a finite number")
+
+
+@dataclass(frozen=True)
+class EgoFrenetState:
+    """The ego vehicle at the start of a planning cycle, in Frenet coordinates.
+
+    ``speed`` is the speed along the path [m/s]; ``dl`` = dl/ds and ``ddl`` = d²l/ds² describe
+    the ego's current heading and curvature relative to the reference line (eq. 29's x_start).
+    """
+
+    s: float
+    l: float
+    dl: float
+    ddl: float
+    speed: float
+
+    def __post_init__(self) -> None:
+        _require_finite(self)
+        if self.speed < 0.0:
+            raise PlannerInputError(f"EgoFrenetState.speed is {self.speed}; expected >= 0")
+
+
+@dataclass(frozen=True)
+class ObstacleTrack:
+    """A target vehicle as the planner sees it: box centre, size and Frenet velocity.
+
+    The planner predicts it at constant velocity: centre at time t is
+    ``(s + vs * t, l + vl * t)``. ``length`` and ``width`` are the real footprint; the planner
+    adds its own inflation (half ego width plus margin).
+    """
+
+    id: str
+    s: float
+    l: float
+    length: float
+    width: float
+    vs: float = 0.0
+    vl: float = 0.0
+
+    def __post_init__(self) -> None:
+        _require_finite(self, ("s", "l", "length", "width", "vs", "vl"))
+        if self.length <= 0.0 or self.width <= 0.0:
+            raise PlannerInputError(
+                f"ObstacleTrack {self.id!r}: length and width must be > 0, "
+                f"got {self.length} x {self.width}"
+            )
+
+    def at(self, t: float | FloatArray) -> tuple[float | FloatArray, float | FloatArray]:
+        """Predicted centre (s, l) after ``t`` seconds at constant velocity."""
+        return self.s + self.vs * t, self.l + self.vl * t
+
+
+@dataclass(frozen=True)
+class LaneLayout:
+    """Lateral layout of the road around the ego, in the reference line's ``l``.
+
+    ``l_right`` / ``l_left`` are the drivable road edges; ``lane_centers`` the centres of all
+    lanes sorted from right to left; ``reference_l`` is the centre of the ego's reference lane
+    (the paper's ``l_0`` in the penalty C_p, eq. 7).
+    """
+
+    l_right: float
+    l_left: float
+    lane_width: float
+    lane_centers: tuple[float, ...]
+    reference_l: float
+
+    def __post_init__(self) -> None:
+        _require_finite(self, ("l_right", "l_left", "lane_width", "reference_l"))
+        if not self.l_left > self.l_right:
+            raise PlannerInputError(
+                f"LaneLayout: l_left ({self.l_left}) must be greater than l_right ({self.l_right})"
+            )
+
+    @staticmethod
+    def uniform(n_lanes: int, lane_width: float, ego_lane: int) -> LaneLayout:
+        """Lanes numbered 0 (rightmost) .. n_lanes-1, reference line on the centre of lane 0."""
+        centers = tuple(i * lane_width for i in range(n_lanes))
+        return LaneLayout(
+            l_right=-0.5 * lane_width,
+            l_left=(n_lanes - 0.5) * lane_width,
+            lane_width=lane_width,
+            lane_centers=centers,
+            reference_l=centers[ego_lane],
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """The Frenet grid of eq. (1) and its occupancy (eq. 4).
+
+    ``occupied[i, j]`` is True when cell (s[i], l[j]) intersects an inflated obstacle box at the
+    time the ego reaches s[i]. ``mode`` is ``"fine"`` (a target within the horizon) or
+    ``"cruise"`` (single lateral cell, dl = 0).
+    """
+
+    s: FloatArray
+    l: FloatArray
+    ds: float
+    dl: float
+    occupied: BoolArray
+    mode: str
+
+
+@dataclass(frozen=True, eq=False)
+class RoughPath:
+    """The Dijkstra path (eq. 12): one lateral offset per grid station."""
+
+    s: FloatArray
+    l: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Corridor:
+    """The lateral safety corridor (eqs. 11-16): l_min(s) <= l <= l_max(s) for the ego centre
+    line before the ego's half width is taken off."""
+
+    s: FloatArray
+    l_min: FloatArray
+    l_max: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class RefinedPath:
+    """The planner's output path: l(s) and its spatial derivatives up to the third."""
+
+    s: FloatArray
+    l: FloatArray
+    dl: FloatArray
+    ddl: FloatArray
+    dddl: FloatArray
+
+
+@dataclass(frozen=True)
+class StageTimes:
+    """Measured wall-clock time of each planner stage [s] (measurement only, never an input).
+
+    ``search`` covers grid + occupancy + Dijkstra for the proposed planner and the DP for the
+    baseline; ``mpc`` the QP solves (all Np receding solves, or the single piecewise-jerk QP).
+    """
+
+    grid: float = 0.0
+    search: float = 0.0
+    corridor: float = 0.0
+    mpc: float = 0.0
+    total: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """Result of one planning cycle.
+
+    ``stop_request`` asks the speed controller to stop before ``stop_s`` (set with status
+    ``blocked``). ``qp_solves`` counts QP solves and ``qp_iterations`` their summed iterations.
+    """
+
+    planner: str
+    status: PlanStatus
+    message: str
+    grid: Grid | None
+    rough: RoughPath | None
+    corridor: Corridor | None
+    path: RefinedPath
+    times: StageTimes
+    stop_request: bool = False
+    stop_s: float | None = None
+    qp_solves: int = 0
+    qp_iterations: int = 0
+
+
+@dataclass(frozen=True)
+class PlanningInput:
+    """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback)."""
+
+    ego: EgoFrenetState
+    obstacles: tuple[ObstacleTrack, ...]
+    lanes: LaneLayout
+    previous: Plan | None = None

@@ -1,0 +1,242 @@
+"""The run folder: the public on-disk format of one ``testbench run`` (DESIGN.md, "A run folder").
+
+Files:
+
+* ``run.json``: scenario, planner, vehicle, controller, status, message, config, versions,
+  metrics (see :data:`REQUIRED_METRICS`).
+* ``timeseries.csv``: one row per logged step, columns :data:`TIMESERIES_COLUMNS` (and
+  possibly more), SI units.
+* ``targets.csv``: one row per target per logged step, columns :data:`TARGET_COLUMNS`.
+* ``plans.npz``: one snapshot per planning cycle (:class:`PlanSnapshot`), stored as flat
+  arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``.
+
+This module writes and reads them; it knows nothing of how they are produced.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.records import FloatArray, Plan
+
+RUN_JSON = "run.json"
+TIMESERIES_CSV = "timeseries.csv"
+TARGETS_CSV = "targets.csv"
+PLANS_NPZ = "plans.npz"
+
+TIMESERIES_COLUMNS: tuple[str, ...] = (
+    "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "jerk_y", "curvature",
+    "steering_wheel_angle", "road_wheel_angle", "s", "l",
+)
+TARGET_COLUMNS: tuple[str, ...] = ("t", "id", "x", "y", "yaw", "s", "l", "length", "width")
+REQUIRED_METRICS: tuple[str, ...] = (
+    "lat_acc_max", "lat_acc_min", "jerk_max", "jerk_min", "curvature_max", "curvature_min",
+    "steering_angle_max", "steering_angle_min", "plan_time_mean_s", "plan_time_median_s",
+    "plan_time_p95_s", "plan_time_total_s", "plan_cycles", "min_gap_m", "collisions",
+    "sim_time_s", "wall_time_s",
+)
+RUN_STATUSES = ("completed", "collision", "aborted")
+
+_SNAPSHOT_ARRAYS = (
+    "grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s", "corridor_lmin",
+    "corridor_lmax", "path_s", "path_l", "obstacles",
+)
+
+
+class RunFolderError(ValueError):
+    """A run folder is missing a file or holds a malformed one; the message names the file."""
+
+
+@dataclass(frozen=True, eq=False)
+class PlanSnapshot:
+    """What one planning cycle saw and produced, enough to draw the paper's Fig. 2.
+
+    ``obstacles`` has one row per target: s, l, length, width, vs, vl (Frenet, at cycle start).
+    Arrays are empty where the planner produced no such stage (e.g. baseline has no grid).
+    """
+
+    t: float
+    status: str
+    ego_s: float
+    ego_l: float
+    grid_s: FloatArray
+    grid_l: FloatArray
+    occupied: np.ndarray
+    rough_s: FloatArray
+    rough_l: FloatArray
+    corridor_s: FloatArray
+    corridor_lmin: FloatArray
+    corridor_lmax: FloatArray
+    path_s: FloatArray
+    path_l: FloatArray
+    obstacles: FloatArray
+
+    @staticmethod
+    def from_plan(t: float, ego_s: float, ego_l: float, plan: Plan,
+                  obstacles: FloatArray) -> PlanSnapshot:
+        """Snapshot of ``plan`` made at time ``t`` with the ego at (ego_s, ego_l)."""
+        empty = np.zeros(0)
+        grid, rough, corr = plan.grid, plan.rough, plan.corridor
+        return PlanSnapshot(
+            t=t, status=str(plan.status), ego_s=ego_s, ego_l=ego_l,
+            grid_s=grid.s if grid is not None else empty,
+            grid_l=grid.l if grid is not None else empty,
+            occupied=grid.occupied if grid is not None else np.zeros((0, 0), dtype=bool),
+            rough_s=rough.s if rough is not None else empty,
+            rough_l=rough.l if rough is not None else empty,
+            corridor_s=corr.s if corr is not None else empty,
+            corridor_lmin=corr.l_min if corr is not None else empty,
+            corridor_lmax=corr.l_max if corr is not None else empty,
+            path_s=plan.path.s, path_l=plan.path.l,
+            obstacles=np.asarray(obstacles, dtype=float).reshape(-1, 6),
+        )
+
+
+def write_plans(path: Path, snapshots: list[PlanSnapshot]) -> None:
+    """Write ``snapshots`` to ``path`` (``plans.npz``), compressed."""
+    arrays: dict[str, np.ndarray] = {
+        "t": np.array([p.t for p in snapshots], dtype=float),
+        "status": np.array([p.status for p in snapshots], dtype="U16"),
+        "ego_s": np.array([p.ego_s for p in snapshots], dtype=float),
+        "ego_l": np.array([p.ego_l for p in snapshots], dtype=float),
+    }
+    for k, snap in enumerate(snapshots):
+        for name in _SNAPSHOT_ARRAYS:
+            arrays[f"c{k}_{name}"] = getattr(snap, name)
+    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
+
+
+def read_plans(path: Path) -> list[PlanSnapshot]:
+    """Read ``plans.npz``; raises :class:`RunFolderError` naming the file if it is unusable."""
+    if not path.is_file():
+        raise RunFolderError(f"{path}: file is missing; expected the per-cycle plans")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            n = len(data["t"])
+            return [
+                PlanSnapshot(
+                    t=float(data["t"][k]), status=str(data["status"][k]),
+                    ego_s=float(data["ego_s"][k]), ego_l=float(data["ego_l"][k]),
+                    **{name: data[f"c{k}_{name}"] for name in _SNAPSHOT_ARRAYS},
+                )
+                for k in range(n)
+            ]
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise RunFolderError(f"{path}: unreadable or truncated plans file ({exc})") from exc
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Write ``payload`` as indented, key-sorted JSON (stable across runs)."""
+    path.write_text(json.dumps(payload, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def read_run_json(run_dir: Path) -> dict[str, Any]:
+    """Read and check ``run.json``: it must hold the keys of DESIGN.md and every metric."""
+    path = run_dir / RUN_JSON
+    if not path.is_file():
+        raise RunFolderError(f"{path}: file is missing; expected the run summary")
+    try:
+        info = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise RunFolderError(f"{path}: not valid JSON ({exc})") from exc
+    for key in ("scenario", "planner", "vehicle", "controller", "status", "message", "metrics"):
+        if key not in info:
+            raise RunFolderError(f"{path}: key {key!r} is missing")
+    missing = [m for m in REQUIRED_METRICS if m not in info["metrics"]]
+    if missing:
+        raise RunFolderError(f"{path}: metrics {', '.join(missing)} missing")
+    return info
+
+
+def write_csv(path: Path, columns: tuple[str, ...], rows: dict[str, np.ndarray | list]) -> None:
+    """Write column arrays ``rows`` (all the same length) under the header ``columns``."""
+    n = len(next(iter(rows.values()))) if rows else 0
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(columns)
+        cols = [rows[c] for c in columns]
+        for i in range(n):
+            writer.writerow([_fmt(c[i]) for c in cols])
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float | np.floating):
+        return repr(float(value))
+    return str(value)
+
+
+def read_csv(path: Path, required: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv`; numeric columns as float arrays.
+
+    Raises :class:`RunFolderError` naming the file when it is missing, lacks a required
+    column, or has a truncated (short) row.
+    """
+    if not path.is_file():
+        raise RunFolderError(f"{path}: file is missing")
+    with path.open(newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise RunFolderError(f"{path}: file is empty; expected a header row") from None
+        missing = [c for c in required if c not in header]
+        if missing:
+            raise RunFolderError(f"{path}: columns {', '.join(missing)} missing")
+        raw: list[list[str]] = []
+        for lineno, row in enumerate(reader, start=2):
+            if len(row) != len(header):
+                raise RunFolderError(
+                    f"{path}: line {lineno} has {len(row)} fields, expected {len(header)} "
+                    "(file truncated?)"
+                )
+            raw.append(row)
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        column = [r[j] for r in raw]
+        try:
+            out[name] = np.array(column, dtype=float)
+        except ValueError:
+            out[name] = np.array(column, dtype=str)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """A run folder loaded back: summary, time series, target traces and plan snapshots."""
+
+    path: Path
+    info: dict[str, Any]
+    timeseries: dict[str, np.ndarray]
+    targets: dict[str, np.ndarray]
+    plans: list[PlanSnapshot]
+
+
+def load_run(run_dir: Path) -> RunData:
+    """Load every file of a run folder, with a :class:`RunFolderError` naming any bad file."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise RunFolderError(f"{run_dir}: not a directory; expected a run folder")
+    return RunData(
+        path=run_dir,
+        info=read_run_json(run_dir),
+        timeseries=read_csv(run_dir / TIMESERIES_CSV, TIMESERIES_COLUMNS),
+        targets=read_csv(run_dir / TARGETS_CSV, TARGET_COLUMNS),
+        plans=read_plans(run_dir / PLANS_NPZ),
+    )
