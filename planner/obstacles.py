@@ -64,3 +64,25 @@ def obstacle_rows(obstacles: tuple[ObstacleTrack, ...]) -> FloatArray:
     return np.array(
         [[o.s, o.l, o.length, o.width, o.vs, o.vl] for o in obstacles], dtype=float
     ).reshape(-1, 6)
+
+
+def boxes_along_path(
+    tracks: tuple[ObstacleTrack, ...],
+    stations: FloatArray,
+    ego: EgoFrenetState,
+    inflate_s: float = 0.0,
+    inflate_l: float = 0.0,
+) -> BoxAlongPath:
+    """:func:`box_along_path` for all ``tracks`` at once: fields of shape (n_tracks, n_stations).
+
+    Row ``k`` equals ``box_along_path(tracks[k], stations, ego, inflate_s, inflate_l)``.
+    """
+    t = arrival_times(stations, ego)[None, :]
+    rows = obstacle_rows(tracks)
+    s_c = rows[:, 0:1] + rows[:, 4:5] * t
+    l_c = rows[:, 1:2] + rows[:, 5:6] * t
+    half_len = 0.5 * rows[:, 2:3] + inflate_s
+    half_wid = 0.5 * rows[:, 3:4] + inflate_l
+    return BoxAlongPath(
+        s_min=s_c - half_len, s_max=s_c + half_len, l_min=l_c - half_wid, l_max=l_c + half_wid
+    )

@@ -7,6 +7,8 @@ Files:
 * ``timeseries.csv``: one row per logged step, columns :data:`TIMESERIES_COLUMNS` (and
   possibly more), SI units.
 * ``targets.csv``: one row per target per logged step, columns :data:`TARGET_COLUMNS`.
+* ``plan_times.csv``: one row per planning cycle, columns :data:`PLAN_TIMES_COLUMNS`
+  (measured stage times [s] and the plan status).
 * ``plans.npz``: one snapshot per planning cycle (:class:`PlanSnapshot`), stored as flat
   arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``.
 
@@ -30,12 +32,16 @@ RUN_JSON = "run.json"
 TIMESERIES_CSV = "timeseries.csv"
 TARGETS_CSV = "targets.csv"
 PLANS_NPZ = "plans.npz"
+PLAN_TIMES_CSV = "plan_times.csv"
 
 TIMESERIES_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "jerk_y", "curvature",
     "steering_wheel_angle", "road_wheel_angle", "s", "l",
 )
 TARGET_COLUMNS: tuple[str, ...] = ("t", "id", "x", "y", "yaw", "s", "l", "length", "width")
+PLAN_TIMES_COLUMNS: tuple[str, ...] = (
+    "t", "total", "grid", "search", "corridor", "mpc", "status",
+)
 REQUIRED_METRICS: tuple[str, ...] = (
     "lat_acc_max", "lat_acc_min", "jerk_max", "jerk_min", "curvature_max", "curvature_min",
     "steering_angle_max", "steering_angle_min", "plan_time_mean_s", "plan_time_median_s",

@@ -1,0 +1,150 @@
+"""Rough path search on the Frenet grid (paper eqs. 5-10).
+
+The graph: node (i, j) is the cell at station i, lateral index j (0 = leftmost, see
+:mod:`planner.grid`). Edges go only from station i to i + 1, to a free lateral cell at most
+``max_cells`` away; the transition cost is C = C_b + C_p (eq. 5) with C_b from the move
+direction (eq. 6) and C_p from the target cell's offset to the reference lane (eq. 7).
+Occupied cells are impassable; the road edges are the grid's first and last lateral cell. The
+start cell (the ego's own cell at station 0) is free by definition.
+
+Two implementations give identical results:
+
+* :func:`search_layered` (production): relaxes one station layer at a time with NumPy. The
+  graph is a layered DAG with positive costs, so every path to a node at station i + 1 passes
+  through station i. Dijkstra settles nodes in order of distance; no node of layer i + 1 can
+  improve a node of layer <= i, so once layer i is relaxed from all of layer i - 1 its
+  distances are final, exactly the values Dijkstra settles (eq. 8 applied in topological
+  order). The heap is therefore unnecessary.
+* :func:`search_heap`: textbook Dijkstra with :mod:`heapq`, kept as the reference.
+
+Ties are broken the same way in both: among predecessors giving the same distance the one
+with the smallest lateral index wins, and the end cell of eq. 9 is the smallest ``j`` of the
+minimal distances.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.config import CostConfig
+from planner.records import BoolArray, FloatArray, PlannerInputError
+
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    """Distances d(i, j) (inf where unreachable), predecessor lateral index (-1 where none),
+    and the backtracked path (eqs. 9-10): one lateral index per station, or None."""
+
+    dist: FloatArray
+    parent: IntArray
+    cells: IntArray | None
+
+    @property
+    def cost(self) -> float:
+        """Cost of the rough path (inf when there is none)."""
+        return float(self.dist[-1].min())
+
+
+def cell_penalty(l: FloatArray, l0: float, cost: CostConfig) -> FloatArray:
+    """C_p of eq. 7 for cells at lateral offsets ``l`` (``l0`` = reference lane centre)."""
+    penalty = np.full(l.shape, cost.penalty_center)
+    penalty[l > l0 + cost.center_band] = cost.penalty_left
+    penalty[l < l0 - cost.center_band] = cost.penalty_right
+    return penalty
+
+
+def basic_cost(j: int, p: int, cost: CostConfig) -> float:
+    """C_b of eq. 6 for a move from lateral index ``j`` to ``p`` (smaller index = left)."""
+    if p == j:
+        return cost.straight
+    return cost.left if p < j else cost.right
+
+
+def _check(occupied: BoolArray, start: int, max_cells: int) -> None:
+    if occupied.ndim != 2 or occupied.shape[0] < 1 or occupied.shape[1] < 1:
+        raise PlannerInputError(f"occupancy has shape {occupied.shape}; expected (n_s, n_l) >= 1")
+    if not 0 <= start < occupied.shape[1]:
+        raise PlannerInputError(f"start cell {start} outside 0..{occupied.shape[1] - 1}")
+    if max_cells < 0:
+        raise PlannerInputError(f"max_cells is {max_cells}; expected >= 0")
+
+
+def backtrack(dist: FloatArray, parent: IntArray) -> IntArray | None:
+    """Eqs. 9-10: from j* = argmin_j d(n_s, j) follow the predecessors back to station 0."""
+    j = int(np.argmin(dist[-1]))
+    if not np.isfinite(dist[-1, j]):
+        return None
+    cells = np.empty(dist.shape[0], dtype=np.int64)
+    for i in range(dist.shape[0] - 1, -1, -1):
+        cells[i] = j
+        j = int(parent[i, j])
+    return cells
+
+
+def search_layered(
+    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
+) -> SearchResult:
+    """Vectorised layer-by-layer relaxation (eq. 8); see the module docstring."""
+    _check(occupied, start, max_cells)
+    n_s, n_l = occupied.shape
+    k = max_cells
+    offsets = np.arange(-k, k + 1)  # source index = target index + offset
+    rows = np.arange(n_l)
+    source = rows[:, None] + offsets[None, :]
+    move = np.where(offsets > 0, cost.left, np.where(offsets < 0, cost.right, cost.straight))
+    trans = move[None, :] + cell_penalty(l, l0, cost)[:, None]
+    padded = np.full(n_l + 2 * k, np.inf)
+    dist = np.full((n_s, n_l), np.inf)
+    parent = np.full((n_s, n_l), -1, dtype=np.int64)
+    dist[0, start] = 0.0
+    padded[k + start] = 0.0
+    index = source + k
+    for i in range(1, n_s):
+        cand = padded[index]
+        cand += trans
+        best_k = cand.argmin(axis=1)
+        best = cand[rows, best_k]
+        best[occupied[i]] = np.inf
+        reached = np.isfinite(best)
+        dist[i] = best
+        parent[i] = np.where(reached, rows + offsets[best_k], -1)
+        padded[k : k + n_l] = best
+    return SearchResult(dist=dist, parent=parent, cells=backtrack(dist, parent))
+
+
+def search_heap(
+    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
+) -> SearchResult:
+    """Textbook Dijkstra with a binary heap (eq. 8), the reference for :func:`search_layered`.
+
+    An equal-distance relaxation from a smaller lateral index replaces the predecessor (the
+    tie rule); it never changes a distance, so settled nodes stay settled.
+    """
+    _check(occupied, start, max_cells)
+    n_s, n_l = occupied.shape
+    penalty = cell_penalty(l, l0, cost)
+    dist = np.full((n_s, n_l), np.inf)
+    parent = np.full((n_s, n_l), -1, dtype=np.int64)
+    dist[0, start] = 0.0
+    heap: list[tuple[float, int, int]] = [(0.0, 0, start)]
+    while heap:
+        d, i, j = heapq.heappop(heap)
+        if d > dist[i, j] or i == n_s - 1:
+            continue
+        for p in range(max(0, j - max_cells), min(n_l, j + max_cells + 1)):
+            if occupied[i + 1, p]:
+                continue
+            nd = d + (basic_cost(j, p, cost) + float(penalty[p]))
+            if nd < dist[i + 1, p]:
+                dist[i + 1, p] = nd
+                parent[i + 1, p] = j
+                heapq.heappush(heap, (nd, i + 1, p))
+            elif nd == dist[i + 1, p] and j < parent[i + 1, p]:
+                parent[i + 1, p] = j
+    return SearchResult(dist=dist, parent=parent, cells=backtrack(dist, parent))

@@ -1,0 +1,95 @@
+"""The Frenet grid of eq. (1) with adaptive resolution.
+
+The grid moves with the ego: station 0 is the ego's ``s``. Laterally it spans the positions
+of the ego's centre that keep its body on the drivable road, ``[l_right + w/2, l_left - w/2]``,
+aligned so that the reference lane centre ``l_0`` is a cell: ``l(j) = l_0 + (n_left - j) dl``
+for ``j = 0 .. n_left + n_right`` (eq. 1 with 0-based ``j``; index 0 is the leftmost cell, so
+moving left means a smaller ``j`` as in eq. 6).
+
+Mode ``"fine"`` when some target box (inflated by half the ego width plus the safety margin)
+overlaps a station of the grid; otherwise ``"cruise"``: the single lateral cell ``l_0`` with
+``dl = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planner.config import EgoGeometry, GridConfig, SafetyConfig
+from planner.obstacles import boxes_along_path
+from planner.occupancy import occupancy, station_overlap
+from planner.records import (
+    EgoFrenetState,
+    FloatArray,
+    Grid,
+    LaneLayout,
+    ObstacleTrack,
+    PlannerInputError,
+)
+
+_EPS = 1e-9
+
+
+def grid_stations(s0: float, ds: float, length: float) -> FloatArray:
+    """Eq. 1, first line: ``s(i) = s0 + i ds`` for ``i = 0 .. ceil(length / ds)``."""
+    n = math.ceil(length / ds - _EPS)
+    return s0 + ds * np.arange(n + 1, dtype=float)
+
+
+def lateral_cells(lanes: LaneLayout, dl: float, ego_width: float) -> FloatArray:
+    """Eq. 1, second line: cell centres from the left road edge to the right one (descending).
+
+    Raises :class:`PlannerInputError` if the ego does not fit on the road.
+    """
+    lo = lanes.l_right + 0.5 * ego_width
+    hi = lanes.l_left - 0.5 * ego_width
+    l0 = lanes.reference_l
+    if not lo - _EPS <= l0 <= hi + _EPS:
+        raise PlannerInputError(
+            f"LaneLayout.reference_l ({l0}) leaves no room for the ego (width {ego_width}) "
+            f"between the road edges {lanes.l_right} and {lanes.l_left}"
+        )
+    n_left = math.floor((hi - l0) / dl + _EPS)
+    n_right = math.floor((l0 - lo) / dl + _EPS)
+    return l0 + dl * (n_left - np.arange(n_left + n_right + 1, dtype=float))
+
+
+def build_grid(
+    ego: EgoFrenetState,
+    obstacles: tuple[ObstacleTrack, ...],
+    lanes: LaneLayout,
+    length: float,
+    grid: GridConfig,
+    safety: SafetyConfig,
+    geometry: EgoGeometry,
+) -> Grid:
+    """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres and its occupancy.
+
+    The grid's obstacle boxes are inflated by ``w/2 + lateral_margin`` laterally and by
+    ``longitudinal_margin`` longitudinally, because the rough path treats the ego as a point.
+    """
+    s = grid_stations(ego.s, grid.ds, length)
+    boxes = boxes_along_path(
+        obstacles,
+        s,
+        ego,
+        inflate_s=safety.longitudinal_margin,
+        inflate_l=0.5 * geometry.width + safety.lateral_margin,
+    )
+    on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
+    if not np.any(station_overlap(s, grid.ds, boxes) & on_road):
+        l0 = np.array([lanes.reference_l])
+        return Grid(
+            s=s, l=l0, ds=grid.ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool), mode="cruise"
+        )
+    l = lateral_cells(lanes, grid.dl, geometry.width)
+    return Grid(
+        s=s,
+        l=l,
+        ds=grid.ds,
+        dl=grid.dl,
+        occupied=occupancy(s, l, grid.ds, grid.dl, boxes),
+        mode="fine",
+    )

@@ -1,0 +1,275 @@
+"""The MPC of paper eqs. 17-29, condensed over the inputs, and its receding horizon.
+
+State ``x = [l, l', l'']`` and input ``u = l'''`` (spatial derivatives), triple integrator
+with step Δs (eqs. 20-23). Over a horizon of N steps the states are
+``X = [x_1 .. x_N] = Φ x_0 + Γ U`` so the QP (eq. 24) is in U alone:
+
+    min 1/2 U' H U + f' U,   H = 2 (Γ' W Γ + R I),   f = 2 Γ' W (Φ x_0 - r)
+
+with ``W = blkdiag(Q, .., Q, P)`` (the x_0 term of eq. 24 is a constant). The rows are
+
+* eq. 26: ``|u_i| <= u_max`` (simple bounds);
+* eq. 27: the corridor. The paper's 8-row ``A_sub x_i <= b_sub(i)`` (:func:`a_sub`,
+  :func:`b_sub`) contains two rows per distinct left-hand side; rows 2, 4, 5, 7 are implied by
+  rows 1, 3, 6, 8 (same left-hand side, bound looser by ``w``). The solver gets the
+  equivalent two-sided rows ``l_min(f_i) + w/2 <= l_i + d1 l'_i <= l_max(f_i) - w/2`` and
+  ``l_min(b_i) + w/2 <= l_i - d2 l'_i <= l_max(b_i) - w/2``;
+* eq. 28: ``|G (x_{i+1} - x_i)| <= Δ_max``.
+
+Everything but the vectors f, lower, upper is precomputed once per (Δs, N, geometry).
+Reference: ``x_ref,i = [(l_min + l_max)/2, 0, 0]`` at each step's station, and the terminal
+``x* = [(l_min + l_max)/2, 0, 0]`` at the horizon's last station (straight, centred).
+
+Start state outside the corridor (a target cutting in): for the leading steps whose corridor
+row the start state itself violates, the bound is widened just enough to contain both the
+start state's and the zero-input prediction's row value, so the QP stays solvable and steers
+back; later rows are untouched. This applies to the first receding solve only: later solves
+start from a state the previous solve kept inside the corridor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.config import EgoGeometry, MpcConfig
+from planner.qp import QpBackend
+from planner.records import Corridor, FloatArray, PlannerInputError, RefinedPath
+
+
+def system_matrices(ds: float) -> tuple[FloatArray, FloatArray]:
+    """A and B of eq. 23 for step ``ds``."""
+    A = np.array([[1.0, ds, 0.5 * ds**2], [0.0, 1.0, ds], [0.0, 0.0, 1.0]])
+    B = np.array([ds**3 / 6.0, 0.5 * ds**2, ds])
+    return A, B
+
+
+def prediction_matrices(ds: float, n: int) -> tuple[FloatArray, FloatArray]:
+    """Φ (3n x 3) and Γ (3n x n) with ``[x_1 .. x_n] = Φ x_0 + Γ U`` (eq. 22 stacked)."""
+    A, B = system_matrices(ds)
+    phi = np.zeros((3 * n, 3))
+    gamma = np.zeros((3 * n, n))
+    power = np.eye(3)
+    col = [B]
+    for k in range(n):
+        power = A @ power
+        phi[3 * k : 3 * k + 3] = power
+        for m in range(k + 1):
+            gamma[3 * k : 3 * k + 3, m] = col[k - m]
+        col.append(A @ col[-1])
+    return phi, gamma
+
+
+def influence_indices(n: int, ds: float, d1: float, d2: float) -> tuple[np.ndarray, np.ndarray]:
+    """f_i = min(i + ceil(d1/Δs), N) and b_i = max(i - ceil(d2/Δs), 1) for i = 1..N."""
+    i = np.arange(1, n + 1)
+    return (np.minimum(i + math.ceil(d1 / ds), n), np.maximum(i - math.ceil(d2 / ds), 1))
+
+
+def a_sub(d1: float, d2: float) -> FloatArray:
+    """The paper's 8 x 3 corridor matrix A_sub (eq. 27)."""
+    return np.array(
+        [
+            [1, d1, 0],
+            [1, d1, 0],
+            [1, -d2, 0],
+            [1, -d2, 0],
+            [-1, -d1, 0],
+            [-1, -d1, 0],
+            [-1, d2, 0],
+            [-1, d2, 0],
+        ],
+        dtype=float,
+    )
+
+
+def b_sub(l_min_f: float, l_max_f: float, l_min_b: float, l_max_b: float, w: float) -> FloatArray:
+    """The paper's b_sub(i) (eq. 27) from the corridor at f_i and b_i."""
+    h = 0.5 * w
+    return np.array(
+        [
+            l_max_f - h,
+            l_max_f + h,
+            l_max_b - h,
+            l_max_b + h,
+            -l_min_f + h,
+            -l_min_f - h,
+            -l_min_b + h,
+            -l_min_b - h,
+        ]
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class CondensedMpc:
+    """The precomputed condensed QP of one MPC structure (see the module docstring).
+
+    Rows of ``M``: 2 corridor rows per step (front, rear) then 2 rate rows per step
+    (Δl', Δl''); ``Mx`` maps x_0 into those rows; ``lower = base_lo - Mx x_0``.
+    """
+
+    config: MpcConfig
+    geometry: EgoGeometry
+    A: FloatArray
+    B: FloatArray
+    phi: FloatArray
+    gamma: FloatArray
+    H: FloatArray
+    Fx: FloatArray
+    Fr: FloatArray
+    M: FloatArray
+    Mx: FloatArray
+    front: np.ndarray
+    rear: np.ndarray
+
+
+def condense(config: MpcConfig, geometry: EgoGeometry) -> CondensedMpc:
+    """Build the condensed QP once for a configuration (Δs, N, weights, d1, d2)."""
+    n, ds = config.horizon, config.ds
+    A, B = system_matrices(ds)
+    phi, gamma = prediction_matrices(ds, n)
+    q = np.array([config.w_l, config.w_dl, config.w_ddl])
+    w_diag = np.concatenate([np.tile(q, n - 1), np.full(3, config.w_end)])
+    wg = w_diag[:, None] * gamma
+    H = 2.0 * (gamma.T @ wg + config.w_u * np.eye(n))
+    H = 0.5 * (H + H.T)
+    Fx = 2.0 * wg.T @ phi
+    Fr = 2.0 * wg.T[:, 0::3]
+    d1, d2 = geometry.d_front, geometry.d_rear
+    sel = np.zeros((4 * n, 3 * n))
+    sel_x0 = np.zeros((4 * n, 3))
+    for k in range(n):
+        sel[2 * k, 3 * k : 3 * k + 2] = (1.0, d1)
+        sel[2 * k + 1, 3 * k : 3 * k + 2] = (1.0, -d2)
+        r = 2 * n + 2 * k
+        sel[r, 3 * k + 1] = 1.0
+        sel[r + 1, 3 * k + 2] = 1.0
+        if k == 0:
+            sel_x0[r, 1] = -1.0
+            sel_x0[r + 1, 2] = -1.0
+        else:
+            sel[r, 3 * k - 2] = -1.0
+            sel[r + 1, 3 * k - 1] = -1.0
+    front, rear = influence_indices(n, ds, d1, d2)
+    return CondensedMpc(
+        config=config,
+        geometry=geometry,
+        A=A,
+        B=B,
+        phi=phi,
+        gamma=gamma,
+        H=H,
+        Fx=Fx,
+        Fr=Fr,
+        M=sel @ gamma,
+        Mx=sel @ phi + sel_x0,
+        front=front,
+        rear=rear,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class HorizonBounds:
+    """Row bounds (before the x_0 shift) and l_ref of every receding step, shape (N, ...)."""
+
+    lower: FloatArray
+    upper: FloatArray
+    l_ref: FloatArray
+
+
+def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
+    """Bounds and references of the N receding solves from a corridor of >= 2N stations."""
+    n = mpc.config.horizon
+    if corridor.s.size < 2 * n:
+        raise PlannerInputError(
+            f"corridor has {corridor.s.size} stations; the receding horizon needs >= {2 * n}"
+        )
+    half = 0.5 * mpc.geometry.width
+    k = np.arange(n)[:, None]
+    fi, bi = k + mpc.front[None, :], k + mpc.rear[None, :]
+    lower = np.empty((n, 4 * n))
+    upper = np.empty((n, 4 * n))
+    lower[:, 0 : 2 * n : 2] = corridor.l_min[fi] + half
+    upper[:, 0 : 2 * n : 2] = corridor.l_max[fi] - half
+    lower[:, 1 : 2 * n : 2] = corridor.l_min[bi] + half
+    upper[:, 1 : 2 * n : 2] = corridor.l_max[bi] - half
+    rate = np.tile([mpc.config.delta_dl_max, mpc.config.delta_ddl_max], n)
+    lower[:, 2 * n :] = -rate
+    upper[:, 2 * n :] = rate
+    centre = 0.5 * (corridor.l_min + corridor.l_max)
+    return HorizonBounds(lower=lower, upper=upper, l_ref=centre[k + np.arange(1, n + 1)])
+
+
+def _violates_first_rows(
+    mpc: CondensedMpc, x0: FloatArray, lower: FloatArray, upper: FloatArray
+) -> bool:
+    """Cheap pre-check: does the start state break the first step's front or rear row?"""
+    front = x0[0] + mpc.geometry.d_front * x0[1]
+    rear = x0[0] - mpc.geometry.d_rear * x0[1]
+    return not (lower[0] <= front <= upper[0] and lower[1] <= rear <= upper[1])
+
+
+def _widen_for_start(
+    mpc: CondensedMpc, x0: FloatArray, shift: FloatArray, lower: FloatArray, upper: FloatArray
+) -> None:
+    """Widen leading corridor rows that the start state itself violates (module docstring)."""
+    n = mpc.config.horizon
+    d1, d2 = mpc.geometry.d_front, mpc.geometry.d_rear
+    start = np.tile([x0[0] + d1 * x0[1], x0[0] - d2 * x0[1]], n)
+    free = shift[: 2 * n]  # row values of the zero-input prediction
+    lo, hi = lower[: 2 * n], upper[: 2 * n]
+    for rows in (slice(0, 2 * n, 2), slice(1, 2 * n, 2)):
+        bad = (start[rows] < lo[rows]) | (start[rows] > hi[rows])
+        lead = int(np.argmin(bad)) if not bad.all() else bad.size
+        if lead == 0:
+            continue
+        sub = np.arange(rows.start, 2 * n, 2)[:lead]
+        lo[sub] = np.minimum(lo[sub], np.minimum(start[sub], free[sub]))
+        hi[sub] = np.maximum(hi[sub], np.maximum(start[sub], free[sub]))
+
+
+@dataclass(frozen=True, eq=False)
+class RecedingResult:
+    """Refined path (None when a solve failed), solves done and summed solver iterations."""
+
+    path: RefinedPath | None
+    solves: int
+    iterations: int
+
+
+def receding_horizon(
+    mpc: CondensedMpc, backend: QpBackend, x_start: FloatArray, corridor: Corridor
+) -> RecedingResult:
+    """Algorithm 1, lines 5-10: N solves, apply each first input, shift the window by Δs.
+
+    Returns N + 1 points s, l, l', l'', l''' (the last l''' is 0: no input follows it).
+    """
+    n = mpc.config.horizon
+    bounds = horizon_bounds(mpc, corridor)
+    states = np.empty((n + 1, 3))
+    inputs = np.zeros(n + 1)
+    states[0] = x_start
+    iterations = 0
+    for k in range(n):
+        x = states[k]
+        shift = mpc.Mx @ x
+        lower = bounds.lower[k].copy()
+        upper = bounds.upper[k].copy()
+        if k == 0 and _violates_first_rows(mpc, x, lower, upper):
+            _widen_for_start(mpc, x, shift, lower, upper)
+        lower -= shift
+        upper -= shift
+        f = mpc.Fx @ x - mpc.Fr @ bounds.l_ref[k]
+        result = backend.solve(f, lower, upper)
+        iterations += result.iterations
+        if result.x is None:
+            return RecedingResult(path=None, solves=k + 1, iterations=iterations)
+        inputs[k] = result.x[0]
+        states[k + 1] = mpc.A @ x + mpc.B * inputs[k]
+    s = corridor.s[0] + mpc.config.ds * np.arange(n + 1)
+    path = RefinedPath(
+        s=s, l=states[:, 0].copy(), dl=states[:, 1].copy(), ddl=states[:, 2].copy(), dddl=inputs
+    )
+    return RecedingResult(path=path, solves=n, iterations=iterations)

@@ -1,0 +1,123 @@
+"""QP back ends for the condensed MPC: ``min 1/2 U'HU + f'U`` s.t. ``|U| <= u_max`` and
+``lower <= M U <= upper``.
+
+H, M and the input bound are fixed per MPC structure (set up once); each solve passes only
+the vectors f, lower, upper. Both back ends return the same minimiser to solver accuracy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import daqp
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from planner.records import FloatArray, PlannerInputError
+
+
+@dataclass(frozen=True, eq=False)
+class QpResult:
+    """Minimiser (None when the solver failed or the problem is infeasible) and iterations."""
+
+    x: FloatArray | None
+    iterations: int
+
+
+class QpBackend(Protocol):
+    """A QP solver prepared for one structure (H, M, u_max)."""
+
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
+        """Solve with new linear term and row bounds."""
+        ...
+
+
+class DaqpBackend:
+    """DAQP (dense dual active set). Simple bounds first, then the rows of M; sense 0 marks
+    every row as an ordinary (inactive at start) inequality."""
+
+    def __init__(self, H: FloatArray, M: FloatArray, u_max: float) -> None:
+        n = H.shape[0]
+        self._H = np.ascontiguousarray(H, dtype=float)
+        self._M = np.ascontiguousarray(M, dtype=float)
+        self._n = n
+        self._upper = np.empty(n + M.shape[0])
+        self._lower = np.empty(n + M.shape[0])
+        self._upper[:n] = u_max
+        self._lower[:n] = -u_max
+        self._sense = np.zeros(n + M.shape[0], dtype=np.int32)
+
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
+        """One DAQP solve (exit flag 1 = optimal, 2 = optimal but soft constraints violated)."""
+        self._upper[self._n :] = upper
+        self._lower[self._n :] = lower
+        x, _, flag, info = daqp.solve(self._H, f, self._M, self._upper, self._lower, self._sense)
+        ok = flag == 1 and x is not None
+        return QpResult(
+            x=np.asarray(x, dtype=float) if ok else None, iterations=int(info["iterations"])
+        )
+
+
+class OsqpBackend:
+    """OSQP, set up once; each solve updates q, l, u and warm starts from the last solution.
+
+    The condensed MPC Hessian is badly conditioned (about 5e7: early inputs act through the
+    triple integrator for the whole horizon), which slows ADMM to thousands of iterations.
+    OSQP therefore works in whitened variables ``z = L' U`` with ``H = L L'`` (Cholesky):
+    the cost becomes ``1/2 z'z + (L^-1 f)' z`` and every row, the input bounds included, is
+    expressed through ``U = L'^-1 z``. The minimiser is the same; convergence takes tens of
+    iterations.
+    """
+
+    def __init__(self, H: FloatArray, M: FloatArray, u_max: float, eps: float) -> None:
+        n = H.shape[0]
+        self._n = n
+        self._lower = np.full(n + M.shape[0], -np.inf)
+        self._upper = np.full(n + M.shape[0], np.inf)
+        self._lower[:n] = -u_max
+        self._upper[:n] = u_max
+        self._l_inv = np.linalg.inv(np.linalg.cholesky(H))
+        self._unwhiten = np.ascontiguousarray(self._l_inv.T)
+        A = sp.csc_matrix(np.vstack([self._unwhiten, M @ self._unwhiten]))
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            P=sp.identity(n, format="csc"),
+            q=np.zeros(n),
+            A=A,
+            l=self._lower.copy(),
+            u=self._upper.copy(),
+            verbose=False,
+            eps_abs=eps,
+            eps_rel=eps,
+            polishing=False,
+            warm_starting=True,
+            max_iter=20000,
+        )
+
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
+        """One OSQP solve; anything but status ``solved`` counts as a failure.
+
+        Crossed bounds (an empty corridor) are reported infeasible without calling OSQP, whose
+        update would reject them and keep the previous data.
+        """
+        if np.any(lower > upper):
+            return QpResult(x=None, iterations=0)
+        self._lower[self._n :] = lower
+        self._upper[self._n :] = upper
+        self._solver.update(q=self._l_inv @ f, l=self._lower, u=self._upper)
+        result = self._solver.solve(raise_error=False)
+        ok = result.info.status == "solved"
+        return QpResult(
+            x=self._unwhiten @ result.x if ok else None, iterations=int(result.info.iter)
+        )
+
+
+def make_backend(name: str, H: FloatArray, M: FloatArray, u_max: float, eps: float) -> QpBackend:
+    """The back end named in :class:`planner.config.MpcConfig` (``"daqp"`` or ``"osqp"``)."""
+    if name == "daqp":
+        return DaqpBackend(H, M, u_max)
+    if name == "osqp":
+        return OsqpBackend(H, M, u_max, eps)
+    raise PlannerInputError(f"unknown QP solver {name!r}; expected 'daqp' or 'osqp'")

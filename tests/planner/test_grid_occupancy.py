@@ -1,0 +1,83 @@
+import numpy as np
+import pytest
+
+from planner.config import EgoGeometry, GridConfig, SafetyConfig
+from planner.grid import build_grid, grid_stations, lateral_cells
+from planner.obstacles import BoxAlongPath, box_along_path, boxes_along_path
+from planner.occupancy import occupancy
+from planner.records import EgoFrenetState, LaneLayout, ObstacleTrack, PlannerInputError
+
+EGO = EgoFrenetState(s=100.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
+
+
+def test_eq1_stations_and_lateral_cells():
+    s = grid_stations(100.0, 2.5, 10.0)
+    np.testing.assert_allclose(s, [100.0, 102.5, 105.0, 107.5, 110.0])
+    lanes = LaneLayout.uniform(2, 3.5, 0)  # road -1.75 .. 5.25, l0 = 0
+    l = lateral_cells(lanes, 0.5, 1.868)
+    # centre may range over [-1.75 + 0.934, 5.25 - 0.934] = [-0.816, 4.316]
+    # n_left = floor(4.316 / 0.5) = 8, n_right = floor(0.816 / 0.5) = 1
+    np.testing.assert_allclose(l, 0.5 * (8 - np.arange(10)))
+    assert l[0] == 4.0 and l[-1] == -0.5 and 0.0 in l
+
+
+def _box(s_min, s_max, l_min, l_max, n):
+    return BoxAlongPath(*(np.full((1, n), v) for v in (s_min, s_max, l_min, l_max)))
+
+
+def test_eq4_strict_inequalities_on_cell_edges():
+    s = np.array([0.0, 2.0, 4.0])
+    l = np.array([1.0, 0.0, -1.0])
+    # box exactly touching the edge of station 0 (s + ds/2 = 1) and of cell l = 1 (l - dl/2 = 0.5)
+    occ = occupancy(s, l, 2.0, 1.0, _box(1.0, 3.0, -0.5, 0.5, 3))
+    # station 0: s+1 = 1 > 1 false; station 1: 3 > 1 and 1 < 3 true; station 2: 3 < 3 false
+    # l = 1: 0.5 < 0.5 false; l = 0: true; l = -1: -0.5 > -0.5 false
+    expected = np.zeros((3, 3), dtype=bool)
+    expected[1, 1] = True
+    np.testing.assert_array_equal(occ, expected)
+    occ = occupancy(s, l, 2.0, 1.0, _box(0.999, 3.001, -0.501, 0.501, 3))
+    expected[0:3, 0:3] = True
+    np.testing.assert_array_equal(occ, expected)
+
+
+def test_stacked_boxes_equal_single_boxes():
+    tracks = (
+        ObstacleTrack("a", s=130.0, l=0.0, length=4.7, width=1.8, vs=15.0, vl=0.2),
+        ObstacleTrack("b", s=90.0, l=3.5, length=5.0, width=2.0, vs=25.0),
+    )
+    st = grid_stations(100.0, 2.5, 50.0)
+    both = boxes_along_path(tracks, st, EGO, 1.0, 1.2)
+    for k, tr in enumerate(tracks):
+        one = box_along_path(tr, st, EGO, 1.0, 1.2)
+        for name in ("s_min", "s_max", "l_min", "l_max"):
+            np.testing.assert_allclose(getattr(both, name)[k], getattr(one, name))
+
+
+def test_adaptive_mode_and_moving_target_at_arrival_time():
+    lanes = LaneLayout.uniform(3, 3.5, 0)
+    cfg, safety, geo = GridConfig(), SafetyConfig(), EgoGeometry()
+    grid = build_grid(EGO, (), lanes, 200.0, cfg, safety, geo)
+    assert grid.mode == "cruise" and grid.dl == 0.0 and grid.l.tolist() == [0.0]
+    assert not grid.occupied.any() and grid.s[0] == EGO.s and grid.s[-1] == EGO.s + 200.0
+    # target 20 m ahead at 10 m/s while the ego drives 20 m/s: meets at 40 m ahead (t = 2 s)
+    tr = ObstacleTrack("t", s=120.0, l=0.0, length=4.0, width=2.0, vs=10.0)
+    grid = build_grid(EGO, (tr,), lanes, 200.0, cfg, safety, geo)
+    assert grid.mode == "fine"
+    rows = np.flatnonzero(grid.occupied.any(axis=1))
+    # box centre at station s: 120 + 10 (s - 100) / 20; half length 2 + 1 (margin)
+    centre = 120.0 + 0.5 * (grid.s - 100.0)
+    inside = (grid.s + 1.25 > centre - 3.0) & (grid.s - 1.25 < centre + 3.0)
+    np.testing.assert_array_equal(rows, np.flatnonzero(inside))
+    assert 140.0 in grid.s[rows]
+    # laterally inflated by w/2 + margin: |l| < 1 + 0.934 + 0.3 + dl/2
+    cols = np.flatnonzero(grid.occupied[rows[0]])
+    assert np.all(np.abs(grid.l[cols]) < 1.0 + 0.934 + 0.3 + 0.25)
+    assert np.all(np.abs(np.delete(grid.l, cols)) >= 1.0 + 0.934 + 0.3 + 0.25)
+
+
+def test_ego_that_does_not_fit_is_an_input_error():
+    lanes = LaneLayout(
+        l_right=-0.5, l_left=0.5, lane_width=1.0, lane_centers=(0.0,), reference_l=0.0
+    )
+    with pytest.raises(PlannerInputError, match="reference_l"):
+        lateral_cells(lanes, 0.5, 1.868)

@@ -1,0 +1,159 @@
+import numpy as np
+import pytest
+import scipy.linalg
+
+from planner.config import CorridorConfig, EgoGeometry, MpcConfig, SafetyConfig
+from planner.corridor import build_corridor
+from planner.mpc import (
+    a_sub,
+    b_sub,
+    condense,
+    horizon_bounds,
+    influence_indices,
+    receding_horizon,
+    system_matrices,
+)
+from planner.obstacles import boxes_along_path
+from planner.qp import make_backend
+from planner.records import Corridor, EgoFrenetState, LaneLayout, ObstacleTrack, RoughPath
+
+GEO = EgoGeometry()
+LANES = LaneLayout.uniform(3, 3.5, 0)
+
+
+def test_eq23_matrices_and_indices():
+    A, B = system_matrices(2.0)
+    np.testing.assert_allclose(A, [[1, 2, 2], [0, 1, 2], [0, 0, 1]])
+    np.testing.assert_allclose(B, [8 / 6, 2, 2])
+    f, b = influence_indices(20, 5.0, 2.1, 2.8)
+    assert f[0] == 2 and f[-1] == 20 and b[0] == 1 and b[4] == 4
+
+
+def test_eqs_15_16_corridor_update_by_hand():
+    stations = 10.0 * np.arange(6)  # 0 .. 50
+    ego = EgoFrenetState(s=0.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
+    obs = (ObstacleTrack("o", s=30.0, l=1.0, length=4.0, width=2.0),)
+    rough_left = RoughPath(s=stations, l=np.array([0, 0, 3.5, 3.5, 3.5, 0.0]))
+    c = build_corridor(
+        stations, rough_left, ego, obs, LANES, CorridorConfig(0.0), SafetyConfig(0.3, 1.0)
+    )
+    # box s in [27, 33] covers only station 30 (cells of +-5 m); path mean 3.5 >= 1: left,
+    # eq. 15: l_min = max(1.75, 1 + 1 + 0.3)
+    np.testing.assert_allclose(c.l_min, [-1.75, -1.75, 1.75, 2.3, 1.75, -1.75])
+    np.testing.assert_allclose(c.l_max, [1.75, 1.75, 5.25, 5.25, 5.25, 1.75])
+    rough_right = RoughPath(s=stations, l=np.array([0, 0, 0.0, -0.5, 0, 0.0]))
+    c = build_corridor(
+        stations, rough_right, ego, obs, LANES, CorridorConfig(0.0), SafetyConfig(0.3, 1.0)
+    )
+    assert c.l_max[3] == pytest.approx(-0.3)  # eq. 16: min(1.75, 1 - 1 - 0.3)
+    assert c.l_min[3] == -1.75
+
+
+def test_corridor_never_intersects_the_box():
+    rng = np.random.default_rng(3)
+    stations = 100.0 + 5.0 * np.arange(41)
+    ego = EgoFrenetState(s=100.0, l=0.0, dl=0.0, ddl=0.0, speed=30.0)
+    for _ in range(20):
+        obs = (
+            ObstacleTrack(
+                "o",
+                s=float(rng.uniform(110, 250)),
+                l=float(rng.choice([0, 3.5])),
+                length=4.7,
+                width=1.85,
+                vs=float(rng.uniform(0, 30)),
+                vl=float(rng.uniform(-0.3, 0.3)),
+            ),
+        )
+        rough = RoughPath(s=stations, l=rng.choice([0.0, 3.5, 7.0], size=41))
+        c = build_corridor(stations, rough, ego, obs, LANES, CorridorConfig(), SafetyConfig())
+        box = boxes_along_path(obs, stations, ego, 1.0, 0.3)
+        hit = (stations + 2.5 > box.s_min[0]) & (stations - 2.5 < box.s_max[0])
+        overlap = (c.l_min < box.l_max[0]) & (c.l_max > box.l_min[0])
+        assert not np.any(hit & overlap)
+
+
+def test_eight_rows_equal_the_two_sided_rows():
+    rng = np.random.default_rng(0)
+    A8 = a_sub(2.1, 2.8)
+    for _ in range(200):
+        lmin_f, lmin_b = rng.uniform(-2, 0, 2)
+        lmax_f, lmax_b = rng.uniform(0, 2, 2) + 1.9
+        x = np.array([rng.uniform(-2, 4), rng.uniform(-0.3, 0.3), 0.0])
+        eight = bool(np.all(A8 @ x <= b_sub(lmin_f, lmax_f, lmin_b, lmax_b, 1.868)))
+        front, rear = x[0] + 2.1 * x[1], x[0] - 2.8 * x[1]
+        two = (lmin_f + 0.934 <= front <= lmax_f - 0.934) and (
+            lmin_b + 0.934 <= rear <= lmax_b - 0.934
+        )
+        assert eight == two
+
+
+def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
+    cfg = MpcConfig(horizon=6, ds=5.0)
+    mpc = condense(cfg, GEO)
+    n, ds = cfg.horizon, cfg.ds
+    A, B = system_matrices(ds)
+    x0 = np.array([0.3, 0.01, 0.0])
+    l_ref = np.full(n, 0.0)
+    # direct equality-constrained QP in (x_1..x_N, u_0..u_{N-1}): KKT system
+    Q = np.diag([cfg.w_l, cfg.w_dl, cfg.w_ddl])
+    Hx = scipy.linalg.block_diag(*([Q] * (n - 1)), cfg.w_end * np.eye(3))
+    H = scipy.linalg.block_diag(2 * Hx, 2 * cfg.w_u * np.eye(n))
+    g = np.zeros(4 * n)
+    Aeq = np.zeros((3 * n, 4 * n))
+    beq = np.zeros(3 * n)
+    for k in range(n):
+        Aeq[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = np.eye(3)
+        if k > 0:
+            Aeq[3 * k : 3 * k + 3, 3 * (k - 1) : 3 * k] = -A
+        else:
+            beq[0:3] = A @ x0
+        Aeq[3 * k : 3 * k + 3, 3 * n + k] = -B
+    kkt = np.block([[H, Aeq.T], [Aeq, np.zeros((3 * n, 3 * n))]])
+    sol = np.linalg.solve(kkt, np.concatenate([-g, beq]))
+    u_kkt = sol[3 * n : 4 * n]
+    wide = Corridor(
+        s=ds * np.arange(2 * n + 1), l_min=np.full(2 * n + 1, -50.0), l_max=np.full(2 * n + 1, 50.0)
+    )
+    bounds = horizon_bounds(mpc, wide)
+    for solver in ("daqp", "osqp"):
+        backend = make_backend(solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
+        shift = mpc.Mx @ x0
+        res = backend.solve(
+            mpc.Fx @ x0 - mpc.Fr @ l_ref, bounds.lower[0] - shift, bounds.upper[0] - shift
+        )
+        assert np.max(np.abs(u_kkt)) < cfg.u_max  # no inequality active
+        np.testing.assert_allclose(res.x, u_kkt, atol=1e-8)
+
+
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_refined_path_satisfies_every_constraint(solver):
+    cfg = MpcConfig(solver=solver)
+    mpc = condense(cfg, GEO)
+    backend = make_backend(solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
+    n, ds = cfg.horizon, cfg.ds
+    st = ds * np.arange(2 * n + 1)
+    lmin = np.full(st.size, -1.75)
+    lmax = np.full(st.size, 1.75)
+    lmax[10:] = 5.25
+    lmin[16:30] = 1.3
+    corridor = Corridor(s=st, l_min=lmin, l_max=lmax)
+    res = receding_horizon(mpc, backend, np.array([0.1, 0.0, 0.0]), corridor)
+    p = res.path
+    assert p is not None and res.solves == n and p.s.size == n + 1
+    A, B = system_matrices(ds)
+    x = np.stack([p.l, p.dl, p.ddl], axis=1)
+    for k in range(n):
+        np.testing.assert_allclose(x[k + 1], A @ x[k] + B * p.dddl[k], rtol=0, atol=1e-12)
+    tol = 1e-6
+    assert np.all(np.abs(p.dddl) <= cfg.u_max + tol)
+    assert np.all(np.abs(np.diff(p.dl)) <= cfg.delta_dl_max + tol)
+    assert np.all(np.abs(np.diff(p.ddl)) <= cfg.delta_ddl_max + tol)
+    # executed state x_i is step 1 of receding solve i - 1: corridor at (i - 1) + f_1, b_1
+    f, b = influence_indices(n, ds, GEO.d_front, GEO.d_rear)
+    for i in range(1, n + 1):
+        fi, bi = i - 1 + f[0], i - 1 + b[0]
+        rows = a_sub(GEO.d_front, GEO.d_rear) @ x[i]
+        rhs = b_sub(lmin[fi], lmax[fi], lmin[bi], lmax[bi], GEO.width)
+        assert np.all(rows <= rhs + tol)
+    assert p.l[-1] > 1.75 + 0.934  # the lane change happened
