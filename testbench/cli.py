@@ -1,12 +1,222 @@
-"""The ``testbench`` command line (placeholder entry point until the CLI module lands)."""
+"""The ``testbench`` command line (DESIGN.md "Command line").
+
+Exit status: 0 success, 1 a run ended in collision or abort (its results are written),
+2 bad input (the message names the file, the key and what was expected; no traceback).
+"""
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
+import importlib
+import json
 import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from testbench import scenario as scenarios
+from testbench.driver import CONTROLLERS
+from testbench.planners import PLANNERS
+from testbench.scenario import Scenario
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+PROGRESS_INTERVAL = 2.0  # [s] wall time between progress lines on stderr
+
+
+class UsageError(ValueError):
+    """Bad command-line input (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _progress(label: str) -> Callable[[float, float], None]:
+    """A callback printing ``label: t / duration`` every PROGRESS_INTERVAL wall seconds."""
+    start = time.perf_counter()
+    last = [start]
+
+    def report(t: float, duration: float) -> None:
+        now = time.perf_counter()
+        if now - last[0] >= PROGRESS_INTERVAL:
+            last[0] = now
+            sys.stderr.write(f"{label}: {t:5.1f} / {duration:g} s simulated "
+                             f"({now - start:.1f} s wall)\n")
+
+    return report
+
+
+def _vehicle(kind: str, fmu_map: Path | None, parameters: dict[str, float] | None = None
+             ) -> Any:
+    factory = importlib.import_module("vehicle.factory")
+    return factory.make_vehicle(kind, fmu_map, parameters)
+
+
+def _run_one(scenario: Scenario, planner: str, vehicle_kind: str, fmu_map: Path | None,
+             controller: str, out_dir: Path) -> str:
+    from testbench.run import execute
+
+    vehicle = _vehicle(vehicle_kind, fmu_map)
+    try:
+        outcome = execute(scenario, planner, vehicle, vehicle_kind, controller, out_dir,
+                          _progress(f"{scenario.name}/{planner}"))
+    finally:
+        vehicle.close()
+    m = outcome.metrics
+    sys.stderr.write(
+        f"{scenario.name}/{planner}: {outcome.status} ({outcome.message}); min gap "
+        f"{m['min_gap_m']:.2f} m, plan {m['plan_time_mean_s'] * 1e3:.2f} ms/cycle, "
+        f"real-time factor {m['real_time_factor']:.1f}; written to {out_dir}\n"
+    )
+    return outcome.status
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Print the shipped scenarios and their files."""
+    del args
+    for name, path in scenarios.shipped().items():
+        sc = scenarios.load(name)
+        print(f"{name:12s} {sc.duration:5.0f} s  {sc.description}\n{'':12s} {path}")
+    return EXIT_OK
+
+
+def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
+    return scenario if seed is None else dataclasses.replace(scenario, seed=seed)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run one scenario into one run folder."""
+    scenario = _with_seed(scenarios.load(args.scenario), args.seed)
+    out = Path(args.out) if args.out else Path("runs") / scenario.name / args.planner
+    status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
+    return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Both planners on each scenario, then the report."""
+    loaded = [scenarios.load(name) for name in args.scenarios]
+    out = Path(args.out)
+    failed = False
+    run_dirs = []
+    for scenario in loaded:
+        for planner in PLANNERS:
+            run_dir = out / scenario.name / planner
+            status = _run_one(scenario, planner, args.vehicle, args.fmu_map, args.controller,
+                              run_dir)
+            failed = failed or status != "completed"
+            run_dirs.append(run_dir)
+    _build_report(run_dirs, out / "report")
+    return EXIT_RUN_FAILED if failed else EXIT_OK
+
+
+def _build_report(run_dirs: list[Path], out_dir: Path) -> None:
+    build = importlib.import_module("reports.build")
+    pdf = build.build_report(run_dirs, out_dir)
+    sys.stderr.write(f"report written to {pdf}\n")
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Figures and PDF from existing run folders."""
+    run_dirs = [Path(p) for p in args.run_dirs]
+    for run_dir in run_dirs:
+        if not run_dir.is_dir():
+            raise UsageError(f"{run_dir}: not a directory; expected a run folder")
+    _build_report(run_dirs, Path(args.out))
+    return EXIT_OK
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Planner timings and co-simulation speed."""
+    from testbench.bench import format_table, run_bench
+
+    results = run_bench(progress=lambda line: sys.stderr.write(line + "\n"))
+    print(json.dumps(results, indent=2, sort_keys=True) if args.json else format_table(results))
+    return EXIT_OK
+
+
+def cmd_fmu(args: argparse.Namespace) -> int:
+    """Build the bundled FMU, or check an FMU against the vehicle interface."""
+    if args.fmu_command == "build":
+        path = importlib.import_module("fmus.build").build_fmu(force=args.force)
+        print(path)
+        return EXIT_OK
+    fmu = Path(args.fmu)
+    if not fmu.is_file():
+        raise UsageError(f"{fmu}: file not found; expected an FMI 2.0 .fmu file")
+    mapping = (importlib.import_module("vehicle.fmu_map").load_mapping(args.fmu_map)
+               if args.fmu_map is not None else None)
+    problems = importlib.import_module("vehicle.fmu_check").check_fmu(fmu, mapping)
+    for problem in problems:
+        print(f"{fmu}: {problem}")
+    if problems:
+        return EXIT_BAD_INPUT
+    print(f"{fmu}: OK")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = _Parser(prog="testbench", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("list", help="scenarios shipped and where their files are").set_defaults(
+        func=cmd_list)
+
+    def vehicle_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--vehicle", default="twotrack-fmu",
+                       help="twotrack, twotrack-fmu or a path to an .fmu (default twotrack-fmu)")
+        p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
+        p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
+
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("scenario", help="shipped name or path to a TOML file")
+    run.add_argument("--planner", default="proposed", choices=list(PLANNERS))
+    vehicle_options(run)
+    run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
+    run.add_argument("--seed", type=int, default=None)
+    run.set_defaults(func=cmd_run)
+
+    compare = sub.add_parser("compare", help="both planners on each scenario + report")
+    compare.add_argument("scenarios", nargs="+")
+    compare.add_argument("--out", default="runs/compare")
+    vehicle_options(compare)
+    compare.set_defaults(func=cmd_compare)
+
+    report = sub.add_parser("report", help="PNG figures + PDF from run folders")
+    report.add_argument("run_dirs", nargs="+")
+    report.add_argument("--out", default="runs/report")
+    report.set_defaults(func=cmd_report)
+
+    bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
+    bench.add_argument("--json", action="store_true", help="JSON alone on stdout")
+    bench.set_defaults(func=cmd_bench)
+
+    fmu = sub.add_parser("fmu", help="build or check an FMU")
+    fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)
+    build = fmu_sub.add_parser("build", help="build the bundled two-track FMU")
+    build.add_argument("--force", action="store_true")
+    check = fmu_sub.add_parser("check", help="check an FMU against the vehicle interface")
+    check.add_argument("fmu")
+    check.add_argument("--fmu-map", type=Path, default=None)
+    fmu.set_defaults(func=cmd_fmu)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``testbench`` console script."""
-    del argv
-    sys.stderr.write("testbench: command line not yet assembled\n")
-    return 2
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args))
+    except (ValueError, FileNotFoundError) as exc:
+        # ScenarioError, RunFolderError, UsageError, a bad vehicle kind or mapping file
+        sys.stderr.write(f"testbench: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("testbench: interrupted\n")
+        return EXIT_RUN_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
