@@ -1,0 +1,37 @@
+"""Shared synthetic run folders and one report built from them (built once per session)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from synthetic_report_runs import ANIMATION_FRAMES, write_synthetic_run
+
+from reports import build_report
+
+
+@dataclass(frozen=True)
+class BuiltReport:
+    run_dirs: list[Path]
+    out_dir: Path
+    pdf: Path
+
+
+@pytest.fixture(scope="session")
+def run_dirs(tmp_path_factory) -> list[Path]:
+    """scenario1 with both planners (with plan times), scenario3 proposed only (without)."""
+    root = tmp_path_factory.mktemp("runs")
+    return [
+        write_synthetic_run(root / "s1_proposed", "scenario1", "proposed"),
+        write_synthetic_run(root / "s1_baseline", "scenario1", "baseline"),
+        write_synthetic_run(root / "s3_proposed", "scenarios/scenario3.toml", "proposed",
+                            plan_times=False),
+    ]
+
+
+@pytest.fixture(scope="session")
+def built(run_dirs, tmp_path_factory) -> BuiltReport:
+    out = tmp_path_factory.mktemp("report")
+    pdf = build_report(run_dirs, out, animation_frames=ANIMATION_FRAMES)
+    return BuiltReport(run_dirs, out, pdf)
