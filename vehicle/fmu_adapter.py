@@ -1,0 +1,173 @@
+"""Drive an FMI 2.0 co-simulation FMU as the testbench vehicle through FMPy's FMU2Slave.
+
+The model description is read once, value references are resolved once, and each
+:meth:`FmuVehicle.step` makes one ``setReal`` (all inputs), one ``doStep`` (the FMU takes its
+own internal substeps) and one ``getReal`` (all outputs). Signal names and units are
+converted by an :class:`vehicle.fmu_map.FmuMapping`.
+"""
+
+from __future__ import annotations
+
+import shutil
+from ctypes import byref
+from pathlib import Path
+
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
+
+from vehicle.fmu_check import check_fmu
+from vehicle.fmu_map import DEFAULT_MAPPING, FmuMapping, VehicleConfigError
+from vehicle.interface import (
+    InitialState,
+    VehicleGeometry,
+    VehicleInputs,
+    VehicleModelError,
+    VehicleOutputs,
+)
+from vehicle.params import BMW5
+
+_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_LOG_KEEP = 20
+
+
+class FmuVehicle:
+    """A Vehicle backed by an FMU; ``parameters`` are FMU variable names and values, set
+    at every :meth:`reset` before initialisation."""
+
+    def __init__(
+        self,
+        path: Path,
+        mapping: FmuMapping | None = None,
+        parameters: dict[str, float] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.mapping = mapping or DEFAULT_MAPPING
+        problems = check_fmu(self.path, self.mapping)
+        if problems:
+            raise VehicleConfigError(
+                f"FMU {self.path} does not fit the mapping "
+                f"{self.mapping.source}:\n  " + "\n  ".join(problems)
+            )
+        md = read_model_description(str(self.path))
+        refs = {v.name: v.valueReference for v in md.modelVariables}
+        self._param_refs: list[int] = []
+        self._param_values: list[float] = []
+        for name, value in (parameters or {}).items():
+            if name not in refs:
+                raise VehicleConfigError(f"FMU {self.path.name}: parameter '{name}' is not a "
+                                         "variable of the FMU")  # fmt: skip
+            self._param_refs.append(refs[name])
+            self._param_values.append(float(value))
+        m = self.mapping
+        self._in_refs = [refs[s.name] for s in m.inputs]
+        self._out_refs = [refs[s.name] for s in m.outputs]
+        self._init_refs = [refs[s.name] for s in m.initial]
+        self._rw_ratio = m.road_wheel_ratio
+        self.name = f"fmu:{self.path.name}"
+        self.geometry: VehicleGeometry = m.geometry or BMW5.geometry()
+        self.log: list[str] = []
+        self._callbacks = self._make_callbacks()
+        self._unzipdir = extract(str(self.path))
+        self._slave = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="vehicle",
+        )
+        self._slave.instantiate(callbacks=self._callbacks)
+        self._initialized = False
+        self.t = 0.0
+
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        def logger(_env: object, _instance: bytes, status: int, _cat: bytes, msg: bytes) -> None:
+            label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+            self.log.append(f"[{label}] {msg.decode('utf-8', 'replace')}")
+            del self.log[:-_LOG_KEEP]
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(cb))
+        return cb
+
+    def _error(self, what: str, exc: FMICallException) -> VehicleModelError:
+        status = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
+        detail = f"; FMU log: {self.log[-1]}" if self.log else ""
+        return VehicleModelError(f"FMU {self.path.name}: {what} returned fmi2{status.title()} "
+                                 f"at t = {self.t:.3f} s{detail}")  # fmt: skip
+
+    def reset(self, initial: InitialState) -> VehicleOutputs:
+        """Reset the FMU, set parameters and initial state, initialise at t = 0."""
+        s = self._slave
+        values = (initial.x0, initial.y0, initial.yaw0, initial.vx0)
+        self.t = 0.0
+        try:
+            if self._initialized:
+                s.reset()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            refs = self._param_refs + self._init_refs
+            vals = self._param_values + [
+                m.apply(v) for m, v in zip(self.mapping.initial, values, strict=True)
+            ]
+            s.setReal(refs, vals)
+            s.exitInitializationMode()
+        except FMICallException as exc:
+            raise self._error(f"initialisation ({exc.function})", exc) from exc
+        self._initialized = True
+        return self._outputs()
+
+    def step(self, t_end: float, inputs: VehicleInputs) -> VehicleOutputs:
+        """One doStep from the current time to ``t_end`` with ``inputs`` held."""
+        inputs.validate()
+        if not self._initialized:
+            raise VehicleModelError(f"FMU {self.path.name}: step() before reset()")
+        swa = inputs.steering_wheel_angle
+        steer = swa / self._rw_ratio if self._rw_ratio is not None else swa
+        m_in = self.mapping.inputs
+        values = [m_in[0].apply(steer), m_in[1].apply(inputs.accel_pedal),
+                  m_in[2].apply(inputs.brake_pedal)]  # fmt: skip
+        try:
+            self._slave.setReal(self._in_refs, values)
+            self._slave.doStep(currentCommunicationPoint=self.t,
+                               communicationStepSize=t_end - self.t)  # fmt: skip
+        except FMICallException as exc:
+            raise self._error(exc.function, exc) from exc
+        self.t = t_end
+        out = self._outputs()
+        bad = out.first_non_finite()
+        if bad is not None:
+            raise VehicleModelError(f"FMU {self.path.name}: output {bad} is "
+                                    f"{getattr(out, bad)!r} at t = {self.t:.3f} s")  # fmt: skip
+        return out
+
+    def _outputs(self) -> VehicleOutputs:
+        try:
+            raw = self._slave.getReal(self._out_refs)
+        except FMICallException as exc:
+            raise self._error(exc.function, exc) from exc
+        return VehicleOutputs(*(m.apply(v) for m, v in zip(self.mapping.outputs, raw,
+                                                          strict=True)))  # fmt: skip
+
+    def close(self) -> None:
+        """Terminate and free the instance, unload the library, delete the unzipped files."""
+        slave = getattr(self, "_slave", None)
+        if slave is None:
+            return
+        self._slave = None
+        try:
+            if self._initialized:
+                slave.terminate()
+        except FMICallException:
+            pass  # terminating an instance in the error state fails; freeing still works
+        slave.freeInstance()
+        shutil.rmtree(self._unzipdir, ignore_errors=True)
