@@ -1,0 +1,67 @@
+"""Tunable parameters of the driver: lateral controllers, speed PI and gap keeping.
+
+A scenario's ``[controller]`` table overrides these fields (see docs/scenarios.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class StanleyConfig:
+    """Stanley front-axle controller with curvature feed-forward and yaw-rate damping.
+
+    ``delta = psi_e - atan(gain * e / (v + softening)) + understeer * v² k
+    - yaw_damping * (r - v k)``, tuned for 70-110 km/h. ``understeer`` defaults to the BMW 5
+    set's gradient m / L (lr / C_f - lf / C_r) = 1.4e-3 rad/(m/s²).
+    """
+
+    gain: float = 1.5
+    softening: float = 2.0  # [m/s]
+    yaw_damping: float = 0.08  # [s]
+    understeer: float = 1.4e-3  # [rad s²/m] feed-forward understeer gradient
+
+
+@dataclass(frozen=True)
+class PurePursuitConfig:
+    """Pure pursuit from the rear axle with look-ahead ``max(min_lookahead, time * v)``."""
+
+    lookahead_time: float = 1.0  # [s]
+    min_lookahead: float = 8.0  # [m]
+
+
+@dataclass(frozen=True)
+class SpeedConfig:
+    """PI speed controller on the pedals (u > 0 accelerator, u < 0 brake) with anti-windup."""
+
+    kp: float = 0.25  # [1/(m/s)]
+    ki: float = 0.05  # [1/m]
+    integral_limit: float = 0.6  # |ki * integral| bound
+    brake_gain: float = 1.0  # brake pedal per unit of negative u
+
+
+@dataclass(frozen=True)
+class GapConfig:
+    """Intelligent Driver Model gap keeping behind a leader or before a requested stop."""
+
+    time_headway: float = 1.5  # [s]
+    min_gap: float = 5.0  # [m]
+    max_accel: float = 1.5  # [m/s²]
+    comfort_decel: float = 2.5  # [m/s²]
+    speed_time_constant: float = 1.0  # [s] converts the IDM acceleration to a speed error
+    lateral_overlap: float = 0.2  # [m] extra half-width when deciding that a target is ahead
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """All driver parameters. ``steering_ratio`` converts road-wheel to steering-wheel angle
+    and must match the vehicle (13 for the BMW 5 set)."""
+
+    steering_ratio: float = 13.0
+    max_steering_wheel_angle: float = 7.0  # [rad]
+    path_resolution: float = 0.5  # [m] the refined path is resampled at this spacing
+    stanley: StanleyConfig = field(default_factory=StanleyConfig)
+    pure_pursuit: PurePursuitConfig = field(default_factory=PurePursuitConfig)
+    speed: SpeedConfig = field(default_factory=SpeedConfig)
+    gap: GapConfig = field(default_factory=GapConfig)

@@ -1,0 +1,254 @@
+"""The multi-rate co-simulation loop: traffic, planner, driver and vehicle.
+
+One controller period ``dt = 1 / controller_hz`` is one ``vehicle.step`` (the vehicle
+integrates internally at its own rate, e.g. 1 kHz inside an FMU), so the Python model and any
+FMU run through the same code. Every ``controller_hz / planner_hz`` periods the planner sees
+the state at the cycle start:
+
+* ego Frenet state: ``s, l`` by projecting the centre of gravity on the reference line;
+  ``l' = (1 - k_r l) tan(dtheta)`` with ``dtheta`` the course angle (yaw + side-slip angle)
+  minus the road heading; ``l''`` from the driven-path curvature ``yaw_rate / vx``
+  (:func:`testbench.road.frenet_derivatives`); ``speed = |v|``;
+* targets as :class:`~planner.records.ObstacleTrack` with their Frenet velocities.
+
+The planner's computing time is measured with ``perf_counter``. The refined path is resampled
+(cubic Hermite on l, l'), extended 60 m at its end lateral offset, converted to x, y, heading
+and curvature through the road and handed to the lateral controller. The speed controller
+follows the set speed, or keeps a gap behind the nearest target whose footprint lies across
+the planned path ahead, or stops before ``stop_s`` when the planner requests it.
+
+Collisions are checked each step with oriented footprints (SAT); the run stops at the first.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline
+
+from planner.interface import Planner
+from planner.obstacles import obstacle_rows
+from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
+from testbench.collision import Footprint, distance, distance_lower_bound, overlap
+from testbench.driver import DriverGeometry, TrackedPath, make_controller
+from testbench.road import Road, frenet_derivatives
+from testbench.runfolder import PlanSnapshot
+from testbench.scenario import Scenario
+from testbench.speed_control import Leader, SpeedController
+from testbench.traffic import Traffic
+from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutputs
+
+LOG_COLUMNS: tuple[str, ...] = (
+    "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
+    "road_wheel_angle", "s", "l", "accel_pedal", "brake_pedal", "tracking_error", "gap_mode",
+)
+TARGET_LOG_FIELDS: tuple[str, ...] = ("x", "y", "yaw", "s", "l")
+PATH_EXTENSION = 60.0  # [m] the refined path is continued at its end offset this far
+
+Progress = Callable[[float, float], None]  # (simulated time, duration)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanCycle:
+    """Measured time of one planning cycle and the plan's own stage times."""
+
+    t: float
+    wall: float
+    plan: Plan
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """Everything a run produced, trimmed to the steps actually simulated."""
+
+    status: str
+    message: str
+    log: dict[str, FloatArray]
+    target_ids: tuple[str, ...]
+    target_sizes: FloatArray  # (n_targets, 2) length, width
+    target_log: FloatArray  # (n_steps, n_targets, len(TARGET_LOG_FIELDS))
+    snapshots: list[PlanSnapshot]
+    cycles: list[PlanCycle]
+    collisions: int
+    min_gap: float
+    sim_time: float
+    wall_time: float
+
+
+def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
+    """The plan's refined path, densified and extended, in the world frame."""
+    p = plan.path
+    s0, s1 = float(p.s[0]), float(p.s[-1])
+    n = max(2, math.ceil((s1 - s0) / resolution) + 1)
+    s = np.linspace(s0, s1, n)
+    if len(p.s) >= 2:
+        spline = CubicHermiteSpline(p.s, p.l, p.dl)
+        l, dl = spline(s), spline(s, 1)
+        ddl = np.interp(s, p.s, p.ddl)
+    else:
+        l, dl, ddl = np.full(n, p.l[0]), np.zeros(n), np.zeros(n)
+    ext = s1 + np.arange(1, math.ceil(PATH_EXTENSION / resolution) + 1) * resolution
+    s = np.concatenate([s, ext])
+    l = np.concatenate([l, np.full(ext.size, l[-1])])
+    dl = np.concatenate([dl, np.zeros(ext.size)])
+    ddl = np.concatenate([ddl, np.zeros(ext.size)])
+    return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
+
+
+def _leader(plan: Plan, traffic: Traffic, ego_s: float, ego_speed: float, ego_front: float,
+            ego_half_width: float, margin: float) -> Leader | None:
+    """The requested stop point, or the nearest target the planned path runs into.
+
+    A target is in the ego's path when the ego, at its current speed, would reach it (at
+    constant target speed) at a station inside the planned path where the path's lateral
+    offset is within the two half widths plus ``margin`` of the target's. Beyond the path's
+    end the planner has not decided yet, so such a target does not count.
+    """
+    best: Leader | None = None
+    if plan.stop_request and plan.stop_s is not None:
+        best = Leader(plan.stop_s - ego_s - ego_front, 0.0)
+    path = plan.path
+    for target in traffic.targets:
+        gap = target.s - ego_s - ego_front - 0.5 * target.spec.length
+        if target.s <= ego_s or (best is not None and gap >= best.gap):
+            continue
+        closing = ego_speed - target.vs
+        meet = target.s + target.vs * max(gap, 0.0) / closing if closing > 0.0 else target.s
+        if meet > path.s[-1]:
+            continue
+        l_path = float(np.interp(meet, path.s, path.l))
+        if abs(target.l - l_path) <= 0.5 * target.spec.width + ego_half_width + margin:
+            best = Leader(gap, target.vs)
+    return best
+
+
+class CoSimulation:
+    """One closed-loop run of ``scenario`` with ``planner``, ``vehicle`` and a driver."""
+
+    def __init__(self, scenario: Scenario, planner: Planner, vehicle: Vehicle,
+                 controller: str) -> None:
+        self.scenario = scenario
+        self.planner = planner
+        self.vehicle = vehicle
+        self.road = scenario.road()
+        geo = vehicle.geometry
+        self.config = scenario.controller
+        self.lateral = make_controller(
+            controller, DriverGeometry(geo.wheelbase, geo.cg_to_front_axle), self.config
+        )
+
+    def run(self, progress: Progress | None = None) -> SimResult:
+        """Simulate until the scenario's duration, a collision or an error."""
+        sc, road, vehicle = self.scenario, self.road, self.vehicle
+        geo = vehicle.geometry
+        rates = sc.rates
+        dt = 1.0 / rates.controller_hz
+        plan_every = round(rates.controller_hz / rates.planner_hz)
+        n_steps = round(sc.duration * rates.controller_hz)
+        lanes = road.lanes(sc.ego.lane)
+        traffic = Traffic(sc.targets, road)
+        speed_ctl = SpeedController(self.config.speed, self.config.gap, sc.ego.set_speed)
+        n_t = len(traffic.targets)
+        log = np.full((n_steps + 1, len(LOG_COLUMNS)), np.nan)
+        target_log = np.full((n_steps + 1, n_t, len(TARGET_LOG_FIELDS)), np.nan)
+        snapshots: list[PlanSnapshot] = []
+        cycles: list[PlanCycle] = []
+        centre_offset = 0.5 * (geo.cg_to_front - geo.cg_to_rear)
+        ego_length = geo.cg_to_front + geo.cg_to_rear
+        min_gap = math.inf
+        collisions = 0
+        status, message = "completed", f"simulated {sc.duration:g} s"
+        rows = 0
+        wall0 = time.perf_counter()
+        plan: Plan | None = None
+        tracked: TrackedPath | None = None
+        try:
+            rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
+            l0 = road.lane_center(sc.ego.lane)
+            out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
+                                             rth, sc.ego.start_speed))
+            s_hint = sc.ego.s0
+            for k in range(n_steps + 1):
+                t = k * dt
+                bad = out.first_non_finite()
+                if bad is not None:
+                    raise FloatingPointError(f"vehicle output {bad} is not finite at t = {t:.2f} s")
+                s, l = road.project(out.x, out.y, s_hint)
+                s_hint = s
+                if k % plan_every == 0:
+                    plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
+                                            snapshots)
+                    tracked = _resampled_path(road, plan, self.config.path_resolution)
+                    if progress is not None:
+                        progress(t, sc.duration)
+                assert plan is not None and tracked is not None
+                leader = _leader(plan, traffic, s, out.vx, geo.cg_to_front, 0.5 * geo.width,
+                                 self.config.gap.lateral_overlap)
+                steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
+                                           out.yaw_rate)
+                accel, brake = speed_ctl.pedals(out.vx, dt, leader)
+                error = tracked.locate(out.x, out.y).error
+                cy, sy = math.cos(out.yaw), math.sin(out.yaw)
+                ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
+                                out.yaw, ego_length, geo.width)
+                hit = False
+                for j, target in enumerate(traffic.targets):
+                    fp = Footprint(target.x, target.y, target.yaw, target.spec.length,
+                                   target.spec.width)
+                    if distance_lower_bound(ego, fp) < min_gap:
+                        min_gap = min(min_gap, distance(ego, fp))
+                        hit = hit or overlap(ego, fp)
+                    target_log[k, j] = (target.x, target.y, target.yaw, target.s, target.l)
+                log[k] = (t, out.x, out.y, out.yaw, out.vx, out.vy, out.yaw_rate, out.ax, out.ay,
+                          steer, out.road_wheel_angle, s, l, accel, brake, error,
+                          float(speed_ctl.gap_active))
+                rows = k + 1
+                if hit:
+                    collisions = 1
+                    status, message = "collision", f"collision with a target at t = {t:.2f} s"
+                    break
+                if k == n_steps:
+                    break
+                out = vehicle.step(t + dt, VehicleInputs(steer, accel, brake))
+                traffic.step(t, dt, s)
+        except KeyboardInterrupt:
+            status, message = "aborted", f"interrupted by the user at t = {rows * dt:.2f} s"
+        except Exception as exc:  # any failure midway still yields a run folder
+            status = "aborted"
+            message = f"{type(exc).__name__} at t = {rows * dt:.2f} s: {exc}"
+        wall = time.perf_counter() - wall0
+        return SimResult(
+            status=status, message=message,
+            log={name: log[:rows, i].copy() for i, name in enumerate(LOG_COLUMNS)},
+            target_ids=tuple(t.spec.id for t in traffic.targets),
+            target_sizes=np.array([[t.spec.length, t.spec.width] for t in traffic.targets],
+                                  dtype=float).reshape(-1, 2),
+            target_log=target_log[:rows].copy(), snapshots=snapshots, cycles=cycles,
+            collisions=collisions, min_gap=min_gap, sim_time=max(rows - 1, 0) * dt,
+            wall_time=wall,
+        )
+
+    def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float, traffic: Traffic,
+                    lanes: LaneLayout, previous: Plan | None, cycles: list[PlanCycle],
+                    snapshots: list[PlanSnapshot]) -> Plan:
+        """Build the planner input at time ``t``, plan (timed) and record the cycle."""
+        _, _, th, k_ref, dk_ref = self.road.pose_at(s)
+        course = out.yaw + math.atan2(out.vy, out.vx) if out.vx > 0.1 else out.yaw
+        curvature = out.yaw_rate / out.vx if out.vx > 0.1 else 0.0
+        dl, ddl = frenet_derivatives(l, math.atan2(math.sin(course - th), math.cos(course - th)),
+                                     curvature, k_ref, dk_ref)
+        tracks = traffic.tracks()
+        inp = PlanningInput(
+            ego=EgoFrenetState(s, l, dl, ddl, math.hypot(out.vx, out.vy)),
+            obstacles=tracks, lanes=lanes, previous=previous,
+        )
+        t0 = time.perf_counter()
+        plan = self.planner.plan(inp)
+        wall = time.perf_counter() - t0
+        cycles.append(PlanCycle(t, wall, plan))
+        snapshots.append(PlanSnapshot.from_plan(t, s, l, plan, obstacle_rows(tracks)))
+        return plan

@@ -1,0 +1,192 @@
+"""Lateral driver models: Stanley and pure pursuit following a path in the world frame.
+
+Both take the vehicle pose and speed and return the steering-wheel angle: the road-wheel
+angle they compute times the steering ratio (``ControllerConfig.steering_ratio``), clipped
+to ``max_steering_wheel_angle``. The path is a :class:`TrackedPath`, a dense polyline with
+heading and curvature per point (the planner's refined path converted through the road).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+from testbench.controller_config import ControllerConfig
+from testbench.road import CartesianPath
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """The foot of a point on a :class:`TrackedPath`: index of the polyline segment, signed
+    lateral error (positive when the point is left of the path), heading, curvature and
+    distance along the path."""
+
+    index: int
+    error: float
+    heading: float
+    curvature: float
+    along: float
+
+
+class TrackedPath:
+    """A polyline with heading and curvature, projected onto with a moving hint."""
+
+    def __init__(self, path: CartesianPath) -> None:
+        if len(path.x) < 2:
+            raise ValueError(f"TrackedPath needs at least 2 points, got {len(path.x)}")
+        self.x = path.x.tolist()
+        self.y = path.y.tolist()
+        self.heading = path.heading.tolist()
+        self.curvature = path.curvature.tolist()
+        along = [0.0]
+        for i in range(1, len(self.x)):
+            along.append(along[-1] + math.hypot(self.x[i] - self.x[i - 1],
+                                                self.y[i] - self.y[i - 1]))
+        self.along = along
+        self._hint = 0
+
+    def _segment_param(self, i: int, px: float, py: float) -> float:
+        """Parameter of the foot of (px, py) on segment i (unclamped, 0..1 inside)."""
+        dx, dy = self.x[i + 1] - self.x[i], self.y[i + 1] - self.y[i]
+        return ((px - self.x[i]) * dx + (py - self.y[i]) * dy) / (dx * dx + dy * dy)
+
+    def locate(self, px: float, py: float) -> PathPoint:
+        """Foot of (px, py), searching forward / backward from the previous foot."""
+        last = len(self.x) - 2
+        i = min(self._hint, last)
+        t = self._segment_param(i, px, py)
+        while t > 1.0 and i < last:
+            i += 1
+            t = self._segment_param(i, px, py)
+        while t < 0.0 and i > 0:
+            i -= 1
+            t = self._segment_param(i, px, py)
+        self._hint = i
+        # beyond either end the path continues as its end tangent
+        fx = self.x[i] + t * (self.x[i + 1] - self.x[i])
+        fy = self.y[i] + t * (self.y[i + 1] - self.y[i])
+        tc = min(max(t, 0.0), 1.0)
+        heading = self.heading[i] + tc * wrap_angle(self.heading[i + 1] - self.heading[i])
+        curvature = self.curvature[i] + tc * (self.curvature[i + 1] - self.curvature[i])
+        seg_heading = math.atan2(self.y[i + 1] - self.y[i], self.x[i + 1] - self.x[i])
+        error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
+        along = self.along[i] + t * (self.along[i + 1] - self.along[i])
+        return PathPoint(i, error, heading, curvature, along)
+
+    def point_at(self, along: float) -> tuple[float, float]:
+        """Point at distance ``along`` from the start (end tangent extrapolated)."""
+        i = self._hint
+        last = len(self.x) - 2
+        while i < last and self.along[i + 1] < along:
+            i += 1
+        while i > 0 and self.along[i] > along:
+            i -= 1
+        t = (along - self.along[i]) / (self.along[i + 1] - self.along[i])
+        return (self.x[i] + t * (self.x[i + 1] - self.x[i]),
+                self.y[i] + t * (self.y[i + 1] - self.y[i]))
+
+
+@dataclass(frozen=True)
+class DriverGeometry:
+    """Axle positions the lateral controllers need [m]."""
+
+    wheelbase: float
+    cg_to_front_axle: float
+
+
+class LateralController(Protocol):
+    """A path-following steering law."""
+
+    name: str
+
+    def steer(self, path: TrackedPath, x: float, y: float, yaw: float, speed: float,
+              yaw_rate: float) -> float:
+        """Steering-wheel angle [rad] for the current pose, speed and yaw rate."""
+        ...
+
+
+def _wheel_angle(config: ControllerConfig, road_wheel: float) -> float:
+    limit = config.max_steering_wheel_angle
+    return min(max(road_wheel * config.steering_ratio, -limit), limit)
+
+
+class Stanley:
+    """Stanley steering at the front axle with curvature feed-forward and yaw damping.
+
+    On an arc the heading error at the front axle already supplies the kinematic steering
+    angle atan(L k) (the car's heading is the path tangent one wheelbase back), so the
+    curvature feed-forward is only the dynamic part, the understeer term ``K_us v² k``;
+    adding atan(L k) as well would double it and leave a steady offset of
+    ``(v + k_soft) L k / k_gain``.
+    """
+
+    name = "stanley"
+
+    def __init__(self, geometry: DriverGeometry, config: ControllerConfig) -> None:
+        self.geometry = geometry
+        self.config = config
+
+    def steer(self, path: TrackedPath, x: float, y: float, yaw: float, speed: float,
+              yaw_rate: float) -> float:
+        """Steering-wheel angle [rad]."""
+        g, c = self.geometry, self.config.stanley
+        fx = x + g.cg_to_front_axle * math.cos(yaw)
+        fy = y + g.cg_to_front_axle * math.sin(yaw)
+        foot = path.locate(fx, fy)
+        k = foot.curvature
+        delta = (
+            wrap_angle(foot.heading - yaw)
+            - math.atan2(c.gain * foot.error, speed + c.softening)
+            + c.understeer * speed * speed * k
+            - c.yaw_damping * (yaw_rate - speed * k)
+        )
+        return _wheel_angle(self.config, delta)
+
+
+class PurePursuit:
+    """Pure pursuit from the rear axle with a speed-dependent look-ahead distance."""
+
+    name = "pure-pursuit"
+
+    def __init__(self, geometry: DriverGeometry, config: ControllerConfig) -> None:
+        self.geometry = geometry
+        self.config = config
+
+    def steer(self, path: TrackedPath, x: float, y: float, yaw: float, speed: float,
+              yaw_rate: float) -> float:
+        """Steering-wheel angle [rad]; ``yaw_rate`` is not used by pure pursuit."""
+        del yaw_rate
+        g, c = self.geometry, self.config.pure_pursuit
+        rear = g.wheelbase - g.cg_to_front_axle
+        rx, ry = x - rear * math.cos(yaw), y - rear * math.sin(yaw)
+        lookahead = max(c.min_lookahead, c.lookahead_time * speed)
+        foot = path.locate(rx, ry)
+        tx, ty = path.point_at(foot.along + lookahead)
+        alpha = wrap_angle(math.atan2(ty - ry, tx - rx) - yaw)
+        distance = math.hypot(tx - rx, ty - ry)
+        delta = math.atan2(2.0 * g.wheelbase * math.sin(alpha), distance)
+        return _wheel_angle(self.config, delta)
+
+
+CONTROLLERS: dict[str, type[Stanley] | type[PurePursuit]] = {
+    "stanley": Stanley,
+    "pure-pursuit": PurePursuit,
+}
+
+
+def make_controller(kind: str, geometry: DriverGeometry,
+                    config: ControllerConfig) -> LateralController:
+    """The lateral controller named ``kind`` (``stanley`` or ``pure-pursuit``)."""
+    try:
+        cls = CONTROLLERS[kind]
+    except KeyError:
+        raise ValueError(
+            f"controller {kind!r} is unknown; expected one of {', '.join(CONTROLLERS)}"
+        ) from None
+    return cls(geometry, config)

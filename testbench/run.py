@@ -1,0 +1,145 @@
+"""One ``testbench run``: build planner, vehicle and driver, simulate, write the run folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.interface import Planner
+from testbench import metrics as run_metrics
+from testbench.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, CoSimulation, Progress, SimResult
+from testbench.planners import PLANNERS
+from testbench.runfolder import (
+    PLAN_TIMES_COLUMNS,
+    PLAN_TIMES_CSV,
+    PLANS_NPZ,
+    RUN_JSON,
+    TARGET_COLUMNS,
+    TARGETS_CSV,
+    TIMESERIES_COLUMNS,
+    TIMESERIES_CSV,
+    write_csv,
+    write_json,
+    write_plans,
+)
+from testbench.scenario import Scenario
+from vehicle.interface import Vehicle
+
+_VERSIONED = ("frenet-mpc-testbench", "numpy", "scipy", "osqp", "daqp", "fmpy")
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """Where a run was written, how it ended and its metrics."""
+
+    run_dir: Path
+    status: str
+    message: str
+    metrics: dict[str, float | int]
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of Python and the packages a run depends on."""
+    versions = {"python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def make_planner(kind: str, scenario: Scenario) -> tuple[Planner, Any]:
+    """The planner ``kind`` configured with the scenario's overrides, and its config."""
+    if kind not in PLANNERS:
+        raise ValueError(f"planner {kind!r} is unknown; expected one of {', '.join(PLANNERS)}")
+    entry = PLANNERS[kind]
+    config = scenario.planner_config(kind, entry.default_config())
+    return entry.make(config), config
+
+
+def _scenario_config(scenario: Scenario) -> dict[str, Any]:
+    return {
+        "name": scenario.name, "file": str(scenario.path), "seed": scenario.seed,
+        "duration": scenario.duration, "rates": dataclasses.asdict(scenario.rates),
+        "road": {"lanes": scenario.n_lanes, "lane_width": scenario.lane_width,
+                 "segments": [dataclasses.asdict(s) for s in scenario.segments]},
+        "ego": dataclasses.asdict(scenario.ego),
+        "targets": [dataclasses.asdict(t) for t in scenario.targets],
+    }
+
+
+def execute(
+    scenario: Scenario,
+    planner_kind: str,
+    vehicle: Vehicle,
+    vehicle_label: str,
+    controller: str,
+    out_dir: Path,
+    progress: Progress | None = None,
+) -> RunOutcome:
+    """Simulate and write the run folder ``out_dir`` (created if needed)."""
+    planner, planner_config = make_planner(planner_kind, scenario)
+    result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
+    metrics = run_metrics.compute(result)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(out_dir / RUN_JSON, {
+        "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,
+        "controller": controller, "status": result.status, "message": result.message,
+        "config": {
+            "scenario": _scenario_config(scenario),
+            "planner": dataclasses.asdict(planner_config),
+            "controller": dataclasses.asdict(scenario.controller),
+            "vehicle": {"name": vehicle.name, "geometry": dataclasses.asdict(vehicle.geometry)},
+        },
+        "versions": package_versions(),
+        "timing_metrics": list(run_metrics.TIMING_METRICS),
+        "metrics": metrics,
+    })
+    write_timeseries(out_dir / TIMESERIES_CSV, result)
+    write_targets(out_dir / TARGETS_CSV, result)
+    write_plan_times(out_dir / PLAN_TIMES_CSV, result)
+    write_plans(out_dir / PLANS_NPZ, result.snapshots)
+    return RunOutcome(out_dir, result.status, result.message, metrics)
+
+
+def write_timeseries(path: Path, result: SimResult) -> None:
+    """``timeseries.csv``: the required columns first, then the loop's extra signals."""
+    columns = dict(result.log)
+    columns.update(run_metrics.derived_columns(result))
+    extra = tuple(c for c in LOG_COLUMNS if c not in TIMESERIES_COLUMNS)
+    write_csv(path, TIMESERIES_COLUMNS + extra, columns)
+
+
+def write_targets(path: Path, result: SimResult) -> None:
+    """``targets.csv``: one row per target per logged step."""
+    n_steps, n_targets = result.target_log.shape[:2]
+    t = np.repeat(result.log["t"], n_targets)
+    rows: dict[str, np.ndarray | list] = {
+        "t": t,
+        "id": list(result.target_ids) * n_steps,
+        "length": np.tile(result.target_sizes[:, 0], n_steps),
+        "width": np.tile(result.target_sizes[:, 1], n_steps),
+    }
+    for i, name in enumerate(TARGET_LOG_FIELDS):
+        rows[name] = result.target_log[:, :, i].reshape(-1)
+    write_csv(path, TARGET_COLUMNS, rows)
+
+
+def write_plan_times(path: Path, result: SimResult) -> None:
+    """``plan_times.csv``: measured cycle time and the planner's stage times per cycle."""
+    cycles = result.cycles
+    rows: dict[str, np.ndarray | list] = {
+        "t": np.array([c.t for c in cycles]),
+        "total": np.array([c.wall for c in cycles]),
+        "status": [str(c.plan.status) for c in cycles],
+    }
+    for stage in ("grid", "search", "corridor", "mpc"):
+        rows[stage] = np.array([getattr(c.plan.times, stage) for c in cycles])
+    write_csv(path, PLAN_TIMES_COLUMNS, rows)

@@ -1,0 +1,40 @@
+"""The command line: exit codes and messages for bad input, the scenario list."""
+
+import pytest
+
+from testbench.cli import main
+
+
+def test_malformed_scenario_exits_2_with_file_key_and_expectation(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('duration = 10.0\n[road]\nlanes = 2\nsegments = [{ type = "straight", '
+                    'length = 500.0 }]\n[ego]\nlane = 0\nspeed_kmh = 100.0\n[[targets]]\n'
+                    'id = "A"\nlane = 1\ns0 = 50.0\nspeed_kmh = "slow"\n')
+    assert main(["run", str(path), "--vehicle", "twotrack", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: targets[0].speed_kmh: expected a number" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_invalid_toml_and_unknown_options_exit_2(tmp_path, capsys):
+    path = tmp_path / "broken.toml"
+    path.write_text("duration = = 3\n")
+    assert main(["run", str(path)]) == 2
+    assert str(path) in capsys.readouterr().err
+    assert main(["run", "scenario1", "--controller", "joystick"]) == 2
+    assert "joystick" in capsys.readouterr().err
+
+
+def test_list_shows_shipped_scenarios_with_paths(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in ("scenario1", "scenario2", "scenario3"):
+        assert name in out
+    assert "scenario3.toml" in out
+
+
+@pytest.mark.parametrize("argv", [["report", "no/such/run"], ["fmu", "check", "none.fmu"]])
+def test_missing_paths_exit_2(argv, capsys):
+    assert main(argv) == 2
+    assert "expected" in capsys.readouterr().err

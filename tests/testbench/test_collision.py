@@ -1,0 +1,42 @@
+"""Oriented footprints: separating axis overlap and distance on hand-made pairs."""
+
+import math
+
+import pytest
+
+from testbench.collision import Footprint, distance, distance_lower_bound, overlap
+
+
+def test_side_by_side_boxes_have_the_lane_gap():
+    a = Footprint(0.0, 0.0, 0.0, 4.0, 2.0)
+    b = Footprint(1.0, 3.5, 0.0, 4.0, 2.0)
+    assert not overlap(a, b)
+    assert distance(a, b) == pytest.approx(1.5)
+
+
+def test_diamond_corner_gap_and_touch():
+    a = Footprint(0.0, 0.0, 0.0, 2.0, 2.0)
+    # a square rotated 45 deg whose corner points at a's right edge, 0.5 m away
+    half_diag = math.sqrt(2.0)
+    b = Footprint(1.0 + 0.5 + half_diag, 0.0, math.pi / 4, 2.0, 2.0)
+    assert not overlap(a, b)
+    assert distance(a, b) == pytest.approx(0.5)
+    c = Footprint(1.0 + half_diag - 0.01, 0.0, math.pi / 4, 2.0, 2.0)
+    assert overlap(a, c) and distance(a, c) == 0.0
+
+
+def test_separating_axis_of_the_rotated_box_is_needed():
+    """Axis-aligned projections overlap, only the rotated box's own axis separates."""
+    a = Footprint(0.0, 0.0, 0.0, 2.0, 2.0)
+    b = Footprint(1.5, 1.5, 3 * math.pi / 4, 4.0, 0.5)
+    assert not overlap(a, b)
+    # gap along the diagonal: b's near face at 1.5 sqrt(2) - 0.25, a's corner at sqrt(2)
+    assert distance(a, b) == pytest.approx(0.5 * math.sqrt(2.0) - 0.25)
+
+
+def test_crossing_boxes_overlap_and_bound_is_lower():
+    a = Footprint(0.0, 0.0, 0.0, 4.9, 1.9)
+    b = Footprint(0.0, 0.0, math.pi / 2, 4.9, 1.9)
+    assert overlap(a, b)
+    far = Footprint(30.0, 4.0, 0.3, 4.9, 1.9)
+    assert distance_lower_bound(a, far) <= distance(a, far)

@@ -1,0 +1,96 @@
+"""Road geometry: Frenet round trips, curvature on arcs and clothoids, fast vs exact path."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from testbench.road import Road, RoadError, Segment, frenet_derivatives
+
+CURVE = Road((Segment.straight(150.0), Segment.clothoid(100.0, 0.0, -0.002),
+              Segment.arc(600.0, -0.002), Segment.clothoid(80.0, -0.002, 0.004),
+              Segment.arc(200.0, 0.004)), 3, 3.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.0, CURVE.length), st.floats(-2.0, 9.0))
+def test_frenet_round_trip_below_1mm(s, l):
+    x, y = CURVE.to_cartesian(np.array([s]), np.array([l]))
+    s2, l2 = CURVE.to_frenet(x, y)
+    assert abs(s2[0] - s) < 1e-3 and abs(l2[0] - l) < 1e-3
+    s3, l3 = CURVE.project(float(x[0]), float(y[0]), s + 3.0)
+    assert abs(s3 - s) < 1e-3 and abs(l3 - l) < 1e-3
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-20.0, CURVE.length + 20.0))
+def test_fast_pose_matches_closed_form(s):
+    ref = CURVE.reference(np.array([s]))
+    x, y, th, k, _ = CURVE.pose_at(s)
+    assert math.hypot(x - ref.x[0], y - ref.y[0]) < 1e-9
+    assert th == pytest.approx(ref.theta[0], abs=1e-12)
+    assert k == pytest.approx(ref.kappa[0], abs=1e-12)
+
+
+def test_arc_radius_and_heading_closed_form():
+    r = 500.0
+    road = Road((Segment.arc(math.pi * r / 2, 1.0 / r),), 1, 3.5)
+    ref = road.reference(np.array([math.pi * r / 2]))
+    # a left quarter circle from the origin heading +x ends at (R, R) heading +y
+    assert ref.x[0] == pytest.approx(r, abs=1e-9)
+    assert ref.y[0] == pytest.approx(r, abs=1e-9)
+    assert ref.theta[0] == pytest.approx(math.pi / 2)
+
+
+def test_clothoid_matches_numerical_integration():
+    seg = Segment.clothoid(120.0, 0.001, -0.003)
+    road = Road((seg,), 1, 3.5)
+    u = np.linspace(0.0, 120.0, 200001)
+    theta = 0.001 * u + 0.5 * seg.sharpness * u * u
+    x = np.trapezoid(np.cos(theta), u)
+    y = np.trapezoid(np.sin(theta), u)
+    end = road.reference(np.array([120.0]))
+    assert end.x[0] == pytest.approx(x, abs=1e-6)
+    assert end.y[0] == pytest.approx(y, abs=1e-6)
+    assert end.kappa[0] == pytest.approx(-0.003)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(160.0, 1100.0), st.floats(-1.5, 5.0))
+def test_offset_path_curvature_is_parallel_curve(s, l):
+    """A path at constant offset l has curvature k / (1 - k l) (parallel curve)."""
+    ref = CURVE.reference(np.array([s]))
+    path = CURVE.path_to_cartesian(np.array([s]), np.array([l]), np.zeros(1), np.zeros(1))
+    k = ref.kappa[0]
+    expected = k / (1.0 - k * l) if ref.dkappa[0] == 0.0 else None
+    if expected is not None:
+        assert path.curvature[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    # numerical curvature of the offset curve from three nearby points
+    h = 0.5
+    xs, ys = CURVE.to_cartesian(np.array([s - h, s, s + h]), np.full(3, l))
+    heading = np.unwrap(np.arctan2(np.diff(ys), np.diff(xs)))
+    length = np.hypot(np.diff(xs), np.diff(ys))
+    numeric = (heading[1] - heading[0]) / (0.5 * (length[0] + length[1]))
+    assert path.curvature[0] == pytest.approx(numeric, abs=2e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-3.0, 3.0), st.floats(-0.2, 0.2), st.floats(-0.02, 0.02),
+       st.floats(-0.003, 0.003), st.floats(-1e-5, 1e-5))
+def test_frenet_derivatives_invert_path_curvature(l, dl, ddl, k_ref, dk_ref):
+    """l', l'' -> (heading error, curvature) -> l', l'' is the identity."""
+    one = 1.0 - k_ref * l
+    dtheta = math.atan2(dl, one)
+    c = math.cos(dtheta)
+    curvature = ((ddl + (dk_ref * l + k_ref * dl) * math.tan(dtheta)) * c * c / one
+                 + k_ref) * c / one
+    dl2, ddl2 = frenet_derivatives(l, dtheta, curvature, k_ref, dk_ref)
+    assert dl2 == pytest.approx(dl, abs=1e-12)
+    assert ddl2 == pytest.approx(ddl, abs=1e-10)
+
+
+def test_bad_road_is_rejected_with_the_field():
+    with pytest.raises(RoadError, match=r"road.segments\[1\].length"):
+        Road((Segment.straight(10.0), Segment.straight(-1.0)), 2, 3.5)
