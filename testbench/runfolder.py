@@ -196,6 +196,8 @@ def read_csv(path: Path, required: tuple[str, ...]) -> dict[str, np.ndarray]:
     """
     if not path.is_file():
         raise RunFolderError(f"{path}: file is missing")
+    if not path.read_bytes().endswith(b"\n"):
+        raise RunFolderError(f"{path}: last line does not end with a newline (file truncated?)")
     with path.open(newline="") as fh:
         reader = csv.reader(fh)
         try:
