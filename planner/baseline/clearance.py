@@ -1,0 +1,66 @@
+"""Gap between the ego footprint and every target (DP obstacle cost and collision test).
+
+The ego is a box of its length and width turned by its heading relative to the reference line,
+θ = atan(l'); its Frenet extents are ``L cosθ + W |sinθ|`` along s and ``L |sinθ| + W cosθ``
+across. Each target is its box (eqs. 2-3, :mod:`planner.obstacles`) predicted at constant
+velocity to the time the ego reaches the evaluated station.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.baseline.config import EgoGeometry, ObstacleBuffers
+from planner.obstacles import box_along_path
+from planner.records import BoolArray, EgoFrenetState, FloatArray, ObstacleTrack
+
+
+@dataclass(frozen=True, eq=False)
+class Clearance:
+    """Per evaluation point: ``gaps[o]`` the box-to-box distance to obstacle o [m] (0 when the
+    bare boxes touch) and ``collision`` whether any target is closer than the buffers."""
+
+    gaps: tuple[FloatArray, ...]
+    collision: BoolArray
+
+
+def ego_half_extents(dl: FloatArray, geometry: EgoGeometry) -> tuple[FloatArray, FloatArray]:
+    """Half extents (along s, across) of the ego box at slope ``dl`` (heading atan(l'))."""
+    cos_t = 1.0 / np.sqrt(1.0 + np.square(dl))  # cos(atan(l'))
+    sin_t = np.abs(dl) * cos_t
+    half_s = 0.5 * (geometry.length * cos_t + geometry.width * sin_t)
+    half_l = 0.5 * (geometry.length * sin_t + geometry.width * cos_t)
+    return half_s, half_l
+
+
+def clearance(
+    s: FloatArray,
+    l: FloatArray,
+    half_extents: tuple[FloatArray, FloatArray],
+    ego: EgoFrenetState,
+    obstacles: tuple[ObstacleTrack, ...],
+    buffers: ObstacleBuffers,
+) -> Clearance:
+    """Gaps and collisions of the ego centred at (s, l) with :func:`ego_half_extents`
+    ``half_extents``; ``l`` and the extents have any leading shape and a last axis matching
+    the stations ``s`` (P,).
+
+    A point collides when the longitudinal gap is below ``buffers.longitudinal`` and the
+    lateral gap below ``buffers.lateral`` at the same time (the target box inflated by the
+    buffers overlaps the ego box).
+    """
+    s = np.asarray(s, dtype=float)
+    ego_half_s, ego_half_l = half_extents
+    gaps: list[FloatArray] = []
+    collision = np.zeros(np.broadcast_shapes(np.shape(l), s.shape), dtype=bool)
+    for track in obstacles:
+        box = box_along_path(track, s, ego)
+        centre_s = 0.5 * (box.s_min + box.s_max)
+        centre_l = 0.5 * (box.l_min + box.l_max)
+        gap_s = np.abs(s - centre_s) - (0.5 * (box.s_max - box.s_min) + ego_half_s)
+        gap_l = np.abs(l - centre_l) - (0.5 * (box.l_max - box.l_min) + ego_half_l)
+        gaps.append(np.hypot(np.maximum(gap_s, 0.0), np.maximum(gap_l, 0.0)))
+        collision |= (gap_s < buffers.longitudinal) & (gap_l < buffers.lateral)
+    return Clearance(gaps=tuple(gaps), collision=collision)

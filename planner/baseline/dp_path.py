@@ -1,0 +1,347 @@
+"""The DP path of the baseline (Apollo ``DpRoadGraph`` with ``TrajectoryCost``).
+
+Lateral points are sampled at longitudinal levels ahead of the ego (:func:`build_lattice`);
+consecutive levels are joined by quintics in s (:mod:`planner.baseline.quintic`) that start
+from the ego's (l, l', l'') on the first level and end with l' = l'' = 0 at every sampled point.
+Each edge costs (:func:`level_edge_costs`, all edges of a level at once)
+
+* lateral offset: ``l_cost · Δl² · softmax(|Δl|)`` with Δl = l - reference_l and Apollo's
+  quasi-softmax ``(b + e^{-k(|Δl| - l0)}) / (1 + e^{-k(|Δl| - l0)})``, integrated over s;
+* smoothness: ``dl_cost ∫l'² + ddl_cost ∫l''² + dddl_cost ∫l'''²``, exact integrals;
+* obstacles: ``risk_cost · sigmoid(risk_distance - d)`` per metre for every target at box gap
+  d, plus the count of points in collision (:mod:`planner.baseline.clearance`);
+* out of road: ``out_of_road_cost`` per metre with the ego's side past a road edge;
+* on the last level ``end_l_cost · Δl²``.
+
+As Apollo's ``ComparableCost``, paths compare first by collisions and then by cost, so the
+search (:func:`search`) returns a collision-free path whenever one exists.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import expit
+
+from planner.baseline.clearance import clearance, ego_half_extents
+from planner.baseline.config import BaselineConfig, DpPathConfig, EgoGeometry
+from planner.baseline.quintic import (
+    evaluate,
+    evaluate_each,
+    quintic_coefficients,
+    squared_derivative_integral,
+)
+from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInput
+
+IntArray = NDArray[np.int64]
+_MIN_LEVEL_STEP = 1.0  # [m] Apollo's kMinAllowedSampleStep
+
+
+@dataclass(frozen=True, eq=False)
+class DpLattice:
+    """Level stations ``level_s`` (K+1,), level 0 at the ego, and the lateral ``samples`` (M,)
+    shared by levels 1..K."""
+
+    level_s: FloatArray
+    samples: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeCosts:
+    """Edges from one level to the next: ``cost`` and ``collisions`` (points in collision),
+    both (n_from, n_to); ``coeffs`` (n_from, n_to, 6) the quintics."""
+
+    cost: FloatArray
+    collisions: IntArray
+    coeffs: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class DpPath:
+    """The chosen DP path: sample index per level 1..K, its quintics (K, 6) and its cost."""
+
+    lattice: DpLattice
+    choice: IntArray
+    coeffs: FloatArray
+    cost: float
+    collisions: int
+
+    @property
+    def collision_free(self) -> bool:
+        return self.collisions == 0
+
+    def profile(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """l, l', l'' of the path at stations ``s``; held at the last level's l beyond it."""
+        level_s = self.lattice.level_s
+        s = np.clip(np.asarray(s, dtype=float), level_s[0], level_s[-1])
+        seg = np.clip(np.searchsorted(level_s, s, side="right") - 1, 0, len(self.coeffs) - 1)
+        sigma = s - level_s[seg]
+        c = self.coeffs[seg]
+        return evaluate_each(c, sigma, 0), evaluate_each(c, sigma, 1), evaluate_each(c, sigma, 2)
+
+
+def level_step(speed: float, config: DpPathConfig) -> float:
+    """Distance between levels: ``clip(v · level_lookahead_time, step_min, step_max)``."""
+    return float(
+        np.clip(speed * config.level_lookahead_time, config.step_length_min, config.step_length_max)
+    )
+
+
+def level_stations(ego: EgoFrenetState, config: DpPathConfig, total: float) -> FloatArray:
+    """Stations of levels 0..K (Apollo ``WaypointSampler``): steps of :func:`level_step` up to
+    ``total`` metres ahead, a last step shorter than half a step merged into the one before."""
+    step = level_step(ego.speed, config)
+    stations = [0.0]
+    travelled = 0.0
+    while travelled < total:
+        travelled = total if travelled + 1.5 * step > total else travelled + step
+        if travelled - stations[-1] >= _MIN_LEVEL_STEP:
+            stations.append(travelled)
+    return ego.s + np.asarray(stations)
+
+
+def lateral_samples(
+    ego: EgoFrenetState, lanes: LaneLayout, step: float, config: DpPathConfig, width: float
+) -> FloatArray:
+    """Lateral samples across the whole road: every lane centre plus points at the speed-scaled
+    lateral step ``clip(step · (|l'| + rate), range_min, range_max) / (points_per_range - 1)``,
+    rounded so that each lane holds a whole number of steps; only points that keep the ego's
+    side ``boundary_buffer`` inside the road edges."""
+    lateral_range = np.clip(
+        step * (abs(ego.dl) + config.lateral_step_rate),
+        config.lateral_range_min,
+        config.lateral_range_max,
+    )
+    unit = lateral_range / (config.points_per_range - 1)
+    per_lane = max(1, math.ceil(lanes.lane_width / unit))
+    spacing = lanes.lane_width / per_lane
+    low = lanes.l_right + 0.5 * width + config.boundary_buffer
+    high = lanes.l_left - 0.5 * width - config.boundary_buffer
+    if low > high:
+        return np.array([0.5 * (lanes.l_right + lanes.l_left)])
+    anchors = np.asarray(lanes.lane_centers or (lanes.reference_l,), dtype=float)
+    k_lo = math.floor((low - anchors.max()) / spacing)
+    k_hi = math.ceil((high - anchors.min()) / spacing)
+    grid = (anchors[:, None] + spacing * np.arange(k_lo, k_hi + 1)[None, :]).ravel()
+    grid = np.sort(grid[(grid >= low - 1e-9) & (grid <= high + 1e-9)])
+    keep = np.concatenate(([True], np.diff(grid) > 1e-9))  # lanes share their boundary points
+    return grid[keep]
+
+
+def build_lattice(
+    ego: EgoFrenetState, lanes: LaneLayout, config: BaselineConfig, length: float
+) -> DpLattice:
+    """Levels over ``length`` metres ahead and lateral samples for this cycle."""
+    step = level_step(ego.speed, config.dp)
+    samples = lateral_samples(ego, lanes, step, config.dp, config.ego.width)
+    return DpLattice(level_s=level_stations(ego, config.dp, length), samples=samples)
+
+
+def _offset_cost(offset: FloatArray, config: DpPathConfig) -> FloatArray:
+    """Apollo's l cost density ``l_cost · Δl² · quasi_softmax(|Δl|)``."""
+    # the exponent is at most k · l0 since |Δl| >= 0: no overflow
+    e = np.exp(-config.l_cost_k * (np.abs(offset) - config.l_cost_l0))
+    return config.l_cost * np.square(offset) * (config.l_cost_b + e) / (1.0 + e)
+
+
+def _out_of_road(l: FloatArray, lanes: LaneLayout, geometry: EgoGeometry) -> FloatArray:
+    half = 0.5 * geometry.width
+    return ((l + half > lanes.l_left) | (l - half < lanes.l_right)).astype(float)
+
+
+def _pieces(length: float, spacing: float) -> int:
+    """Number of equal pieces no longer than ``spacing`` that make up ``length``."""
+    return max(1, math.ceil(length / spacing - 1e-9))
+
+
+def _obstacle_pieces(length: float, speed: float, dp: DpPathConfig) -> int:
+    """Pieces of a level for the obstacle terms: the ego's travel in ``eval_time_interval``."""
+    return _pieces(length, max(dp.path_resolution, speed * dp.eval_time_interval))
+
+
+def _midpoints(length: float, n: int) -> tuple[FloatArray, float]:
+    """Midpoints of ``n`` equal pieces of [0, length] and their size."""
+    h = length / n
+    return (np.arange(n) + 0.5) * h, h
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeShapes:
+    """What a level's edges cost apart from the targets and the end term: it depends only on
+    the start states, the level length, the obstacle evaluation spacing and the road, so equal
+    levels share it (:class:`EdgeShapeCache`).
+
+    ``coeffs`` (n_from, n_to, 6); ``path_cost`` (n_from, n_to) the offset, out-of-road and
+    smoothness terms; ``l`` (n_from, n_to, P) the curves at the obstacle evaluation points
+    ``sigma`` (P,) with quadrature ``weights`` (P,), ``half_extents`` the ego box there.
+    """
+
+    coeffs: FloatArray
+    path_cost: FloatArray
+    sigma: FloatArray
+    weights: FloatArray
+    l: FloatArray
+    half_extents: tuple[FloatArray, FloatArray]
+
+
+def edge_shapes(
+    lattice: DpLattice, level: int, inp: PlanningInput, config: BaselineConfig
+) -> EdgeShapes:
+    """The target-independent part of the edges from level ``level`` to ``level + 1``.
+
+    The path cost integrands are sampled at the midpoints of ``ceil(L / path_resolution)``
+    equal pieces of the level length L; the obstacle evaluation points are the midpoints of
+    pieces of the distance the ego covers in ``eval_time_interval`` (no shorter than
+    ``path_resolution``), on the last level plus the horizon end itself (weight 0: a collision
+    test only), so that a target entering the horizon's last metres is seen as the path
+    bounds will see it.
+    """
+    dp = config.dp
+    ego = inp.ego
+    length = float(lattice.level_s[level + 1] - lattice.level_s[level])
+    zero = np.zeros((1, 1))
+    if level == 0:
+        start = (np.array([[ego.l]]), np.array([[ego.dl]]), np.array([[ego.ddl]]))
+    else:
+        start = (lattice.samples[:, None], zero, zero)
+    coeffs = quintic_coefficients(start, (lattice.samples[None, :], zero, zero), length)
+    sigma, h = _midpoints(length, _pieces(length, dp.path_resolution))
+    l = evaluate(coeffs, sigma, 0)
+    density = _offset_cost(l - inp.lanes.reference_l, dp) + dp.out_of_road_cost * _out_of_road(
+        l, inp.lanes, config.ego
+    )
+    cost = h * density.sum(axis=-1)
+    cost = cost + dp.dl_cost * squared_derivative_integral(coeffs, length, 1)
+    cost = cost + dp.ddl_cost * squared_derivative_integral(coeffs, length, 2)
+    cost = cost + dp.dddl_cost * squared_derivative_integral(coeffs, length, 3)
+    sigma, h = _midpoints(length, _obstacle_pieces(length, ego.speed, dp))
+    weights = np.full(sigma.shape, h)
+    if level + 1 == len(lattice.level_s) - 1:
+        sigma = np.append(sigma, length)
+        weights = np.append(weights, 0.0)
+    return EdgeShapes(
+        coeffs=coeffs,
+        path_cost=cost,
+        sigma=sigma,
+        weights=weights,
+        l=evaluate(coeffs, sigma, 0),
+        half_extents=ego_half_extents(evaluate(coeffs, sigma, 1), config.ego),
+    )
+
+
+def level_edge_costs(
+    lattice: DpLattice,
+    level: int,
+    inp: PlanningInput,
+    config: BaselineConfig,
+    shapes: EdgeShapes | None = None,
+) -> EdgeCosts:
+    """Costs of all edges from level ``level`` to ``level + 1`` (evaluated in one go).
+
+    Level 0 is the ego state (one node). ``shapes`` may pass in :func:`edge_shapes` of an
+    equal level (same start kind, length and last-or-not) instead of recomputing it.
+    """
+    dp = config.dp
+    if shapes is None:
+        shapes = edge_shapes(lattice, level, inp, config)
+    s = lattice.level_s[level] + shapes.sigma
+    near = clearance(s, shapes.l, shapes.half_extents, inp.ego, inp.obstacles, config.buffers)
+    cost = shapes.path_cost
+    for gap in near.gaps:
+        cost = cost + dp.risk_cost * (expit(dp.risk_distance - gap) @ shapes.weights)
+    if level + 1 == len(lattice.level_s) - 1:
+        cost = cost + dp.end_l_cost * (lattice.samples[None, :] - inp.lanes.reference_l) ** 2
+    collisions = near.collision.sum(axis=-1).astype(np.int64)
+    return EdgeCosts(cost=cost, collisions=collisions, coeffs=shapes.coeffs)
+
+
+def search(edges: list[EdgeCosts]) -> tuple[IntArray, int, float]:
+    """Forward DP over the levels, comparing (collisions, cost) lexicographically.
+
+    ``edges[i]`` joins level i to level i+1; level 0 has one node. Returns the chosen node per
+    level 1..K, the path's collision count and its cost.
+    """
+    acc_coll = np.zeros(1, dtype=np.int64)
+    acc_cost = np.zeros(1)
+    parents: list[IntArray] = []
+    for edge in edges:
+        coll = acc_coll[:, None] + edge.collisions
+        cost = acc_cost[:, None] + edge.cost
+        best_coll = coll.min(axis=0)
+        masked = np.where(coll == best_coll[None, :], cost, np.inf)
+        parent = masked.argmin(axis=0)
+        parents.append(parent)
+        acc_coll = best_coll
+        acc_cost = masked[parent, np.arange(masked.shape[1])]
+    last = int(np.where(acc_coll == acc_coll.min(), acc_cost, np.inf).argmin())
+    choice = np.empty(len(edges), dtype=np.int64)
+    node = last
+    for i in range(len(edges) - 1, -1, -1):
+        choice[i] = node
+        node = int(parents[i][node])
+    return choice, int(acc_coll[last]), float(acc_cost[last])
+
+
+class EdgeShapeCache:
+    """:class:`EdgeShapes` of levels that start at sampled points, kept between calls: they
+    depend only on the samples, the level length, whether it is the last level, the number
+    of obstacle evaluation points and the road, which at steady speed repeat every cycle
+    (and between the interior levels of one cycle). The least recently used beyond
+    ``max_entries`` are dropped."""
+
+    def __init__(self, max_entries: int = 16) -> None:
+        if max_entries < 1:
+            raise ValueError(f"EdgeShapeCache max_entries is {max_entries}; expected >= 1")
+        self._max_entries = max_entries
+        self._entries: OrderedDict[tuple[object, ...], EdgeShapes] = OrderedDict()
+
+    def shapes(
+        self, lattice: DpLattice, level: int, inp: PlanningInput, config: BaselineConfig
+    ) -> EdgeShapes:
+        """:func:`edge_shapes` of ``level`` (>= 1), from the cache when an equal one is there."""
+        length = float(lattice.level_s[level + 1] - lattice.level_s[level])
+        lanes = inp.lanes
+        key = (
+            lattice.samples.tobytes(),
+            round(length, 9),
+            level + 1 == len(lattice.level_s) - 1,
+            _obstacle_pieces(length, inp.ego.speed, config.dp),
+            lanes.reference_l,
+            lanes.l_right,
+            lanes.l_left,
+        )
+        found = self._entries.get(key)
+        if found is not None:
+            self._entries.move_to_end(key)
+            return found
+        made = edge_shapes(lattice, level, inp, config)
+        self._entries[key] = made
+        if len(self._entries) > self._max_entries:
+            self._entries.popitem(last=False)
+        return made
+
+
+def plan_dp_path(
+    inp: PlanningInput,
+    config: BaselineConfig,
+    length: float,
+    cache: EdgeShapeCache | None = None,
+) -> DpPath:
+    """Sample, cost and search the DP path for ``inp`` over ``length`` metres ahead; the edge
+    shapes of the sampled levels come through ``cache`` (a fresh one when None, which still
+    shares them between the equal interior levels of this call). ``config`` must be the same
+    for every call with one cache."""
+    lattice = build_lattice(inp.ego, inp.lanes, config, length)
+    cache = cache if cache is not None else EdgeShapeCache()
+    edges = [level_edge_costs(lattice, 0, inp, config)]
+    for level in range(1, len(lattice.level_s) - 1):
+        shapes = cache.shapes(lattice, level, inp, config)
+        edges.append(level_edge_costs(lattice, level, inp, config, shapes))
+    choice, collisions, cost = search(edges)
+    from_node = np.concatenate(([0], choice[:-1]))
+    coeffs = np.stack([e.coeffs[a, b] for e, a, b in zip(edges, from_node, choice, strict=True)])
+    return DpPath(lattice=lattice, choice=choice, coeffs=coeffs, cost=cost, collisions=collisions)

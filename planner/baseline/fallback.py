@@ -1,0 +1,68 @@
+"""What the baseline returns when it cannot make a fresh plan.
+
+* ``fallback`` (QP infeasible or failed): the previous plan's path resampled at this cycle's
+  stations when it still reaches ``min_cover`` ahead of the ego, else a keep-lane path.
+* ``blocked`` (no collision-free DP path): the keep-lane path and a stop point
+  ``stop_buffer`` before its first conflict with a target.
+
+The keep-lane path is a quintic from the ego's (l, l', l'') to the centre of the lane the ego
+is in (the nearest centre) with l' = l'' = 0, reached after
+``max(v · keep_lane_time, keep_lane_min_length)``, then straight.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.baseline.clearance import clearance, ego_half_extents
+from planner.baseline.config import BaselineConfig
+from planner.baseline.quintic import evaluate, quintic_coefficients
+from planner.records import FloatArray, Plan, PlanningInput, RefinedPath
+
+
+def keep_lane_path(s: FloatArray, inp: PlanningInput, config: BaselineConfig) -> RefinedPath:
+    """The keep-lane path at stations ``s`` (ahead of the ego)."""
+    ego, lanes, fb = inp.ego, inp.lanes, config.fallback
+    length = max(ego.speed * fb.keep_lane_time, fb.keep_lane_min_length)
+    centres = np.asarray(lanes.lane_centers or (lanes.reference_l,), dtype=float)
+    target = float(centres[np.argmin(np.abs(centres - ego.l))])
+    coeffs = quintic_coefficients((ego.l, ego.dl, ego.ddl), (target, 0.0, 0.0), length)
+    sigma = np.clip(np.asarray(s, dtype=float) - ego.s, 0.0, length)
+    inside = sigma < length
+    l, dl, ddl, dddl = (evaluate(coeffs, sigma, k) for k in range(4))
+    return RefinedPath(
+        s=s, l=np.where(inside, l, target), dl=dl * inside, ddl=ddl * inside, dddl=dddl * inside
+    )
+
+
+def shifted_previous(previous: Plan | None, s: FloatArray, min_cover: float) -> RefinedPath | None:
+    """The previous plan's path at stations ``s``, or None when it does not cover ``s[0]`` or
+    ends less than ``min_cover`` metres past it (the proposed planner's rule).
+
+    l, l', l'' are interpolated linearly, l''' taken piecewise constant; past its end the path
+    holds its last l with zero derivatives.
+    """
+    if previous is None:
+        return None
+    old = previous.path
+    if len(old.s) < 2 or not old.s[0] <= s[0] <= old.s[-1] - min_cover:
+        return None
+    inside = s <= old.s[-1]
+    seg = np.clip(np.searchsorted(old.s, s, side="right") - 1, 0, len(old.s) - 1)
+    return RefinedPath(
+        s=s,
+        l=np.interp(s, old.s, old.l),
+        dl=np.interp(s, old.s, old.dl) * inside,
+        ddl=np.interp(s, old.s, old.ddl) * inside,
+        dddl=old.dddl[seg] * inside,
+    )
+
+
+def first_conflict_s(
+    s: FloatArray, l: FloatArray, dl: FloatArray, inp: PlanningInput, config: BaselineConfig
+) -> float | None:
+    """The first station at which the ego on (l, l') collides with a target, or None."""
+    extents = ego_half_extents(dl, config.ego)
+    hit = clearance(s, l, extents, inp.ego, inp.obstacles, config.buffers).collision
+    index = np.flatnonzero(hit)
+    return float(s[index[0]]) if index.size else None

@@ -1,0 +1,154 @@
+"""The "previous study" baseline planner (Li et al. 2023, Apollo-parameterised).
+
+One cycle: DP path over sampled points joined by quintics (:mod:`.dp_path`, stage
+``search``) -> path bounds with the DP's pass sides (:mod:`.path_bounds`, stage
+``corridor``) -> one piecewise-jerk QP over the whole horizon (:mod:`.piecewise_jerk`, stage
+``mpc``). The DP levels and the QP's stations (Δs apart) span the same horizon,
+``max(min_horizon, horizon_time · v)`` rounded up to ``horizon_quantum``. The l term of
+the QP pulls towards the DP path (Apollo's ``path_reference_l`` mode), the end term towards
+the DP path's last l.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from planner.baseline.config import BaselineConfig
+from planner.baseline.dp_path import DpPath, EdgeShapeCache, plan_dp_path
+from planner.baseline.fallback import first_conflict_s, keep_lane_path, shifted_previous
+from planner.baseline.path_bounds import PathBounds, path_bounds
+from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver
+from planner.baseline.stitching import stitched_input
+from planner.records import (
+    FloatArray,
+    Plan,
+    PlannerInputError,
+    PlanningInput,
+    PlanStatus,
+    RefinedPath,
+    RoughPath,
+    StageTimes,
+)
+
+
+class BaselinePlanner:
+    """Apollo-style DP + piecewise-jerk QP planner (satisfies :class:`planner.interface.Planner`).
+
+    Like Apollo it plans from the previous plan's state at the ego's station while the ego
+    stays within ``StitchingConfig.lateral_threshold`` of it (trajectory stitching), else from
+    the measured state.
+
+    Keeps one OSQP workspace per problem size and the DP's edge shapes between calls; plans
+    depend only on the input and the configuration (up to the solver tolerance of the
+    warm-started QP).
+    """
+
+    name = "baseline"
+
+    def __init__(self, config: BaselineConfig | None = None) -> None:
+        self.config = config if config is not None else BaselineConfig()
+        self._solver = PiecewiseJerkSolver(self.config.qp)
+        self._shapes = EdgeShapeCache()
+
+    def stations(self, inp: PlanningInput) -> FloatArray:
+        """QP stations for this cycle, from the ego's s over the speed-scaled horizon."""
+        qp = self.config.qp
+        n = round(qp.horizon(inp.ego.speed) / qp.ds) + 1
+        return inp.ego.s + qp.ds * np.arange(n)
+
+    def plan(self, inp: PlanningInput) -> Plan:
+        """Plan one cycle; infeasible situations give ``fallback`` / ``blocked`` plans."""
+        if not isinstance(inp, PlanningInput):
+            raise PlannerInputError(
+                f"BaselinePlanner.plan expected a PlanningInput, got {type(inp).__name__}"
+            )
+        t0 = time.perf_counter()
+        inp, stitched = stitched_input(inp, self.config.stitching)
+        start = "from the previous plan" if stitched else "from the measured state"
+        s = self.stations(inp)
+        dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes)
+        dp_l, dp_dl, _ = dp.profile(s)
+        rough = RoughPath(s=s, l=dp_l)
+        t1 = time.perf_counter()
+        if not dp.collision_free:
+            return self._blocked(inp, s, dp, dp_dl, rough, t0, t1)
+        bounds = path_bounds(s, dp_l, inp, self.config)
+        t2 = time.perf_counter()
+        solution = self._solver.solve(self._problem(inp, bounds, dp_l))
+        t3 = time.perf_counter()
+        times = StageTimes(search=t1 - t0, corridor=t2 - t1, mpc=t3 - t2, total=t3 - t0)
+        common = {
+            "planner": self.name,
+            "grid": None,
+            "rough": rough,
+            "corridor": bounds.corridor(),
+            "times": times,
+            "qp_solves": solution.solves,
+            "qp_iterations": solution.iterations,
+        }
+        if not solution.solved:
+            previous = shifted_previous(inp.previous, s, self.config.fallback.min_cover)
+            path = previous if previous is not None else keep_lane_path(s, inp, self.config)
+            what = "previous plan shifted" if previous is not None else "keep lane"
+            return Plan(
+                status=PlanStatus.FALLBACK,
+                message=f"piecewise-jerk QP not solved ({solution.status}); {what}",
+                path=path,
+                **common,
+            )
+        path = RefinedPath(s=s, l=solution.l, dl=solution.dl, ddl=solution.ddl, dddl=solution.dddl)
+        return Plan(status=PlanStatus.OK, message=f"ok, planned {start}", path=path, **common)
+
+    def _problem(self, inp: PlanningInput, bounds: PathBounds, dp_l: FloatArray) -> JerkProblem:
+        ego = inp.ego
+        geometry = self.config.ego
+        return JerkProblem(
+            lower=bounds.lower,
+            upper=bounds.upper,
+            reference=dp_l,
+            end_l=float(dp_l[-1]),
+            initial=(ego.l, ego.dl, ego.ddl),
+            dl_bound=self.config.qp.dl_bound,
+            ddl_bound=geometry.max_curvature,
+            jerk_bound=geometry.max_jerk(ego.speed),
+        )
+
+    def _blocked(
+        self,
+        inp: PlanningInput,
+        s: FloatArray,
+        dp: DpPath,
+        dp_dl: FloatArray,
+        rough: RoughPath,
+        t0: float,
+        t1: float,
+    ) -> Plan:
+        """Keep lane and ask to stop before the first conflict of the keep-lane path (or, if
+        that path happens to be clear, of the DP's least-colliding path) with a target ahead of
+        the ego; targets from behind are left out (stopping cannot avoid them), and with no
+        conflict ahead the stop point is ``stop_buffer`` before the horizon end."""
+        path = keep_lane_path(s, inp, self.config)
+        ahead = replace(inp, obstacles=tuple(o for o in inp.obstacles if o.s > inp.ego.s))
+        conflict = first_conflict_s(s, path.l, path.dl, ahead, self.config)
+        if conflict is None:
+            conflict = first_conflict_s(s, rough.l, dp_dl, ahead, self.config)
+        conflict = float(s[-1]) if conflict is None else conflict
+        stop_s = max(inp.ego.s, conflict - self.config.fallback.stop_buffer)
+        return Plan(
+            planner=self.name,
+            status=PlanStatus.BLOCKED,
+            message=(
+                f"no collision-free DP path ({dp.collisions} points in collision); keep lane, "
+                f"stop before s = {stop_s:.1f} m"
+            ),
+            grid=None,
+            rough=rough,
+            corridor=None,
+            path=path,
+            times=StageTimes(search=t1 - t0, total=time.perf_counter() - t0),
+            stop_request=True,
+            stop_s=stop_s,
+        )
