@@ -42,10 +42,23 @@ class EgoGeometry:
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """Margins added around every target footprint (both in the grid and in the corridor)."""
+    """Margins added around every target footprint (both in the grid and in the corridor).
 
-    lateral_margin: float = 0.3
-    longitudinal_margin: float = 1.0
+    ``lateral_margin`` is the clearance [m] left between the ego's side and a target's side
+    while passing it: 1 m, so a pass in the neighbouring 3.5 m lane (1.6 m of clearance when
+    both cars are centred) never squeezes the target.
+
+    The longitudinal margin grows with the ego speed: ``max(longitudinal_min,
+    time_gap * speed)`` in front of and behind each target, i.e. the ego must have left the
+    target's lane ``time_gap`` seconds of its own travel before reaching the target's rear
+    bumper, and may only return ``time_gap`` seconds of travel past its front bumper. 0.5 s
+    gives 15 m at 110 km/h and 9.7 m at 70 km/h (half the "two-second rule" a following driver
+    keeps); ``longitudinal_min`` holds at crawling speed.
+    """
+
+    lateral_margin: float = 1.0
+    longitudinal_min: float = 2.0
+    time_gap: float = 0.5
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -53,14 +66,18 @@ class SafetyConfig:
             if not (math.isfinite(value) and value >= 0.0):
                 raise PlannerInputError(f"SafetyConfig.{f.name} is {value!r}; expected >= 0")
 
+    def longitudinal_margin(self, speed: float) -> float:
+        """Margin [m] added in front of and behind every target at ego speed ``speed``."""
+        return max(self.longitudinal_min, self.time_gap * speed)
+
 
 @dataclass(frozen=True)
 class GridConfig:
     """Frenet grid of eq. (1): fine resolution ``ds`` x ``dl`` when a target is in range.
 
     ``max_lateral_cells`` limits how many lateral cells the rough path may move between two
-    consecutive stations. The grid length is not set here: it is ``2 * Np * MpcConfig.ds``
-    (the last receding solve looks Np steps ahead of step Np - 1).
+    consecutive stations. The grid length is not set here: it is ``2 * Np * Δs`` with the MPC
+    step Δs of the cycle (the last receding solve looks Np steps ahead of step Np - 1).
     """
 
     ds: float = 2.5
@@ -105,31 +122,54 @@ class CorridorConfig:
     """Lateral safety corridor (eqs. 11-16).
 
     Away from obstacles the corridor is the lane the rough path is in, widened to every lane
-    the rough path visits within ``lane_change_window`` metres before or after the station, so
-    the MPC has room to spread a lane change over that distance.
+    the rough path visits within the lane-change window before or after the station, so the
+    MPC has room to spread a lane change over that distance. The window is the distance the
+    ego covers in ``lane_change_time`` (at least ``min_window``): the rough path changes lane
+    as late as the grid allows, and a window of a few seconds of travel is what lets the MPC
+    start the lane change early and keep it gentle (a fixed 50 m is 1.6 s at 110 km/h).
     """
 
-    lane_change_window: float = 50.0
+    lane_change_time: float = 4.5
+    min_window: float = 30.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.lane_change_window) and self.lane_change_window >= 0.0):
-            raise PlannerInputError(
-                f"CorridorConfig.lane_change_window is {self.lane_change_window!r}; expected >= 0"
-            )
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise PlannerInputError(f"CorridorConfig.{f.name} is {value!r}; expected >= 0")
+
+    def window(self, speed: float) -> float:
+        """Lane-change window [m] at ego speed ``speed`` [m/s]."""
+        return max(self.min_window, self.lane_change_time * speed)
 
 
 @dataclass(frozen=True)
 class MpcConfig:
     """The MPC of eqs. 17-29 and its receding horizon (Algorithm 1, lines 6-10).
 
-    ``ds`` is the MPC step Δs. Fixed 5 m: Np * Δs = 100 m covers one lane change at
-    70-110 km/h (3-4 s at 19-31 m/s is 60-120 m, and the receding horizon reaches 2 Np Δs =
-    200 m), while one step stays above the ego's d1, d2 so f_i / b_i look one step ahead /
-    behind. ``solver`` is ``"daqp"`` or ``"osqp"``.
+    The MPC step Δs depends on the ego speed v (:meth:`step`):
+    ``Δs = clip(v * horizon_time / Np, ds_min, ds_max)`` rounded to a multiple of
+    ``ds_quantum``. Why: the planner replans every cycle from the ego's state and the ego only
+    drives the first metres of each plan, so it reacts to exactly what the *first* receding
+    solve sees, Np Δs ahead. A fixed Δs of 5 m (100 m) is 3.3 s at 110 km/h; a target met
+    100 m ahead then forces the whole lane change into about 2 s. With ``horizon_time`` =
+    5.5 s the first solve sees a target 5.5 s of travel ahead, time for a 4 s lane change
+    (about 1 m/s² peak for 3.5 m) plus the longitudinal margin. ``ds_min`` keeps the horizon
+    useful at low speed, ``ds_max`` keeps one step short enough for the corridor rows to
+    resolve a target. Quantising Δs lets the planner cache the condensed matrices and solver
+    workspace per step (at most ``(ds_max - ds_min) / ds_quantum + 1`` of them).
+    ``reference_window`` (odd, in steps) is the moving average applied to the corridor centre
+    before it becomes l_ref (see :mod:`planner.mpc`); 9 steps are about 2.5 s of travel at any
+    speed because Δs scales with speed, and 1 restores the paper's pointwise reference.
+    ``solver`` is ``"daqp"`` or ``"osqp"``.
     """
 
     horizon: int = 20
-    ds: float = 5.0
+    horizon_time: float = 5.5
+    ds_min: float = 2.5
+    ds_max: float = 10.0
+    ds_quantum: float = 0.25
+    reference_window: int = 9
     u_max: float = 0.05
     delta_dl_max: float = 0.2
     delta_ddl_max: float = 3.5
@@ -146,7 +186,10 @@ class MpcConfig:
             self,
             (
                 "horizon",
-                "ds",
+                "horizon_time",
+                "ds_min",
+                "ds_max",
+                "ds_quantum",
                 "u_max",
                 "delta_dl_max",
                 "delta_ddl_max",
@@ -162,17 +205,59 @@ class MpcConfig:
             raise PlannerInputError(
                 f"MpcConfig.solver is {self.solver!r}; expected 'daqp' or 'osqp'"
             )
+        if not (isinstance(self.reference_window, int) and self.reference_window % 2 == 1):
+            raise PlannerInputError(
+                f"MpcConfig.reference_window is {self.reference_window!r}; expected an odd int"
+            )
+        if self.ds_max < self.ds_min:
+            raise PlannerInputError(
+                f"MpcConfig.ds_max ({self.ds_max}) is below ds_min ({self.ds_min}); "
+                "expected ds_min <= ds_max"
+            )
+
+    def step(self, speed: float, previous: float | None = None) -> float:
+        """The MPC step Δs [m] at ego speed ``speed`` [m/s] (see the class docstring).
+
+        Hysteresis: while the unquantised step is within one ``ds_quantum`` of the
+        ``previous`` cycle's step, that step is kept, so a speed near a rounding boundary does
+        not flip Δs (and with it every corridor station) from one cycle to the next.
+        """
+        raw = min(max(max(speed, 0.0) * self.horizon_time / self.horizon, self.ds_min),
+                  self.ds_max)
+        if previous is not None and abs(raw - previous) < self.ds_quantum:
+            return previous
+        quantised = self.ds_quantum * round(raw / self.ds_quantum)
+        return float(min(max(quantised, self.ds_min), self.ds_max))
 
 
 @dataclass(frozen=True)
 class FallbackConfig:
     """Fallback when the QP fails: reuse the previous plan if it still reaches
-    ``min_cover`` metres ahead of the ego, else keep the current lane."""
+    ``min_cover`` metres ahead of the ego, else keep the current lane. Either path is joined to
+    the ego: its offset from the ego's (l, l') decays to zero over ``blend_distance`` metres
+    (:func:`planner.fallback.joined_to_ego`), so the path starts where the ego is."""
 
     min_cover: float = 40.0
+    blend_distance: float = 40.0
 
     def __post_init__(self) -> None:
-        _require_positive(self, ("min_cover",))
+        _require_positive(self, ("min_cover", "blend_distance"))
+
+
+@dataclass(frozen=True)
+class StitchConfig:
+    """Start-state rule between cycles (:func:`planner.stitching.start_state`).
+
+    When the ego is within ``lateral_tolerance`` [m] of the previous plan at its ``s`` and its
+    heading l' within ``heading_tolerance`` of the plan's, the new plan starts from the
+    previous plan's (l, l', l'') there; otherwise from the measured state.
+    """
+
+    lateral_tolerance: float = 0.3
+    heading_tolerance: float = 0.03
+
+    def __post_init__(self) -> None:
+        _require_positive(self, ("lateral_tolerance", "heading_tolerance"))
 
 
 @dataclass(frozen=True)
@@ -186,8 +271,11 @@ class ProposedConfig:
     corridor: CorridorConfig = field(default_factory=CorridorConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
+    stitch: StitchConfig = field(default_factory=StitchConfig)
 
-    @property
-    def look_ahead(self) -> float:
-        """Length [m] the grid and corridor must cover: 2 * Np * Δs."""
-        return 2.0 * self.mpc.horizon * self.mpc.ds
+    def look_ahead(self, ds: float) -> float:
+        """Length [m] the grid must cover with MPC step ``ds``: the corridor's 2 Np Δs plus
+        half a step, because the corridor counts a target at a station whose half-step cell
+        overlaps it (eq. 14); a shorter grid would leave the rough path blind to a target the
+        corridor already cuts out, and the corridor empty."""
+        return (2.0 * self.mpc.horizon + 0.5) * ds

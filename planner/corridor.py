@@ -8,7 +8,8 @@ What is inflated where (so the ego's width is counted once):
   ``w/2`` themselves (``l_max - w/2``, ``l_min + w/2``).
 
 Away from obstacles the corridor is the lane the rough path is in, widened to all lanes the
-rough path (and the ego's own start position) visits within ``lane_change_window`` metres, so
+rough path (and the ego's own start position) visits within the lane-change window
+(:meth:`CorridorConfig.window`, a few seconds of travel), so
 a lane change has room to spread. Obstacle updates (eqs. 15-16) then cut it.
 
 The station range of an obstacle (eq. 14's ``idx_s .. idx_e``, nearest stations to
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.config import CorridorConfig, SafetyConfig
+from planner.config import SafetyConfig
 from planner.obstacles import boxes_along_path
 from planner.occupancy import station_overlap
 from planner.records import (
@@ -79,15 +80,17 @@ def build_corridor(
     ego: EgoFrenetState,
     obstacles: tuple[ObstacleTrack, ...],
     lanes: LaneLayout,
-    corridor: CorridorConfig,
+    window: float,
     safety: SafetyConfig,
 ) -> Corridor:
-    """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs)."""
+    """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs),
+    with lanes visited by the rough path within ``window`` metres merged in
+    (:meth:`CorridorConfig.window`; 0 gives the rough path's own lane only)."""
     sample_s = np.concatenate(([ego.s], rough.s))
     sample_l = np.concatenate(([ego.l], rough.l))
     order = np.argsort(sample_s, kind="stable")
     sample_s, sample_l = sample_s[order], sample_l[order]
-    l_min, l_max = lane_corridor(stations, sample_s, sample_l, lanes, corridor.lane_change_window)
+    l_min, l_max = lane_corridor(stations, sample_s, sample_l, lanes, window)
     if not obstacles:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
     path_l = np.interp(stations, rough.s, rough.l)
@@ -96,7 +99,7 @@ def build_corridor(
         obstacles,
         stations,
         ego,
-        inflate_s=safety.longitudinal_margin,
+        inflate_s=safety.longitudinal_margin(ego.speed),
         inflate_l=safety.lateral_margin,
     )
     covered = station_overlap(stations, ds, boxes)

@@ -68,14 +68,15 @@ def build_grid(
     """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres and its occupancy.
 
     The grid's obstacle boxes are inflated by ``w/2 + lateral_margin`` laterally and by
-    ``longitudinal_margin`` longitudinally, because the rough path treats the ego as a point.
+    the speed-dependent longitudinal margin (:meth:`SafetyConfig.longitudinal_margin`)
+    longitudinally, because the rough path treats the ego as a point.
     """
     s = grid_stations(ego.s, grid.ds, length)
     boxes = boxes_along_path(
         obstacles,
         s,
         ego,
-        inflate_s=safety.longitudinal_margin,
+        inflate_s=safety.longitudinal_margin(ego.speed),
         inflate_l=0.5 * geometry.width + safety.lateral_margin,
     )
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)

@@ -18,13 +18,22 @@ with ``W = blkdiag(Q, .., Q, P)`` (the x_0 term of eq. 24 is a constant). The ro
 
 Everything but the vectors f, lower, upper is precomputed once per (Δs, N, geometry).
 Reference: ``x_ref,i = [(l_min + l_max)/2, 0, 0]`` at each step's station, and the terminal
-``x* = [(l_min + l_max)/2, 0, 0]`` at the horizon's last station (straight, centred).
+``x* = [(l_min + l_max)/2, 0, 0]`` at the horizon's last station (straight, centred), with the
+centre line averaged over ``MpcConfig.reference_window`` stations (:func:`smoothed_reference`;
+a window of 1 is the paper's pointwise centre). Why: the corridor centre jumps where a lane
+opens or a target cuts the corridor (1.75-1.85 m in a 3.5 m lane). With the paper's weights
+the path follows a step in l_ref with the length scale sqrt(w_dl / w_l) = 22 m, whose
+curvature l'' = Δ / (2 * 22²) gives about 1.7 m/s² at 110 km/h; the same step spread over the
+window gives a fraction of that. The corridor rows (the hard constraints) are unchanged.
 
 Start state outside the corridor (a target cutting in): for the leading steps whose corridor
 row the start state itself violates, the bound is widened just enough to contain both the
 start state's and the zero-input prediction's row value, so the QP stays solvable and steers
-back; later rows are untouched. This applies to the first receding solve only: later solves
-start from a state the previous solve kept inside the corridor.
+back; later rows are untouched. For the first solve this is done up front; for a later solve
+only when its QP is infeasible and its start breaks its first rows: solve k's rows are not
+exactly solve k-1's (the clipped indices b_i = max(., 1) and f_i = min(., N) of eq. 27 move
+with the window), so a start widened at step 0 can leave x_k just outside solve k's rows.
+Without the retry such a cycle fails and falls back.
 """
 
 from __future__ import annotations
@@ -112,6 +121,7 @@ class CondensedMpc:
 
     config: MpcConfig
     geometry: EgoGeometry
+    ds: float
     A: FloatArray
     B: FloatArray
     phi: FloatArray
@@ -125,9 +135,11 @@ class CondensedMpc:
     rear: np.ndarray
 
 
-def condense(config: MpcConfig, geometry: EgoGeometry) -> CondensedMpc:
-    """Build the condensed QP once for a configuration (Δs, N, weights, d1, d2)."""
-    n, ds = config.horizon, config.ds
+def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMpc:
+    """Build the condensed QP once for a configuration (N, weights, d1, d2) and step ``ds``."""
+    if not ds > 0.0:
+        raise PlannerInputError(f"MPC step ds is {ds!r}; expected > 0")
+    n = config.horizon
     A, B = system_matrices(ds)
     phi, gamma = prediction_matrices(ds, n)
     q = np.array([config.w_l, config.w_dl, config.w_ddl])
@@ -156,6 +168,7 @@ def condense(config: MpcConfig, geometry: EgoGeometry) -> CondensedMpc:
     return CondensedMpc(
         config=config,
         geometry=geometry,
+        ds=ds,
         A=A,
         B=B,
         phi=phi,
@@ -198,8 +211,20 @@ def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
     rate = np.tile([mpc.config.delta_dl_max, mpc.config.delta_ddl_max], n)
     lower[:, 2 * n :] = -rate
     upper[:, 2 * n :] = rate
-    centre = 0.5 * (corridor.l_min + corridor.l_max)
+    centre = smoothed_reference(
+        0.5 * (corridor.l_min + corridor.l_max), mpc.config.reference_window
+    )
     return HorizonBounds(lower=lower, upper=upper, l_ref=centre[k + np.arange(1, n + 1)])
+
+
+def smoothed_reference(centre: FloatArray, window: int) -> FloatArray:
+    """Centred moving average of the corridor centre over ``window`` stations (odd; the ends
+    repeat the first / last value). ``window = 1`` is the paper's pointwise reference."""
+    if window == 1:
+        return centre
+    half = window // 2
+    padded = np.concatenate([np.full(half, centre[0]), centre, np.full(half, centre[-1])])
+    return np.convolve(padded, np.full(window, 1.0 / window), mode="valid")
 
 
 def _violates_first_rows(
@@ -255,20 +280,21 @@ def receding_horizon(
     for k in range(n):
         x = states[k]
         shift = mpc.Mx @ x
-        lower = bounds.lower[k].copy()
-        upper = bounds.upper[k].copy()
+        f = mpc.Fx @ x - mpc.Fr @ bounds.l_ref[k]
+        lower, upper = bounds.lower[k].copy(), bounds.upper[k].copy()
         if k == 0 and _violates_first_rows(mpc, x, lower, upper):
             _widen_for_start(mpc, x, shift, lower, upper)
-        lower -= shift
-        upper -= shift
-        f = mpc.Fx @ x - mpc.Fr @ bounds.l_ref[k]
-        result = backend.solve(f, lower, upper)
+        result = backend.solve(f, lower - shift, upper - shift)
         iterations += result.iterations
+        if result.x is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
+            _widen_for_start(mpc, x, shift, lower, upper)
+            result = backend.solve(f, lower - shift, upper - shift)
+            iterations += result.iterations
         if result.x is None:
             return RecedingResult(path=None, solves=k + 1, iterations=iterations)
         inputs[k] = result.x[0]
         states[k + 1] = mpc.A @ x + mpc.B * inputs[k]
-    s = corridor.s[0] + mpc.config.ds * np.arange(n + 1)
+    s = corridor.s[0] + mpc.ds * np.arange(n + 1)
     path = RefinedPath(
         s=s, l=states[:, 0].copy(), dl=states[:, 1].copy(), ddl=states[:, 2].copy(), dddl=inputs
     )

@@ -6,7 +6,12 @@ Infeasibility is an outcome, never an exception:
   right of the reference lane -> ``blocked``: keep-lane path, ``stop_request`` and ``stop_s``
   = the grid station before the first station that cannot be passed;
 * a QP that fails -> ``fallback``: the previous plan resampled from the ego's new ``s`` if it
-  still reaches ``FallbackConfig.min_cover`` metres ahead, else keep lane.
+  still reaches ``FallbackConfig.min_cover`` metres ahead, else keep lane; either joined to the
+  ego (:mod:`planner.fallback`).
+
+Each cycle the MPC step Δs follows the ego speed (:meth:`MpcConfig.step`), the grid covers
+2 Np Δs, and the MPC starts from the state given by the stitching rule
+(:mod:`planner.stitching`).
 """
 
 from __future__ import annotations
@@ -16,51 +21,21 @@ import time
 import numpy as np
 
 from planner.config import ProposedConfig
-from planner.corridor import build_corridor, lane_index
+from planner.corridor import build_corridor
 from planner.dijkstra import SearchResult, search_layered
+from planner.fallback import joined_to_ego, keep_lane_path, shifted_previous
 from planner.grid import build_grid
-from planner.mpc import condense, receding_horizon
-from planner.qp import make_backend
+from planner.mpc import CondensedMpc, condense, receding_horizon
+from planner.qp import QpBackend, make_backend
 from planner.records import (
     Grid,
     Plan,
     PlanningInput,
     PlanStatus,
-    RefinedPath,
     RoughPath,
     StageTimes,
 )
-
-
-def keep_lane_path(inp: PlanningInput, ds: float, n: int) -> RefinedPath:
-    """Straight path on the centre of the lane the ego is in, N + 1 points Δs apart."""
-    centre = inp.lanes.lane_centers[int(lane_index(np.array(inp.ego.l), inp.lanes))]
-    s = inp.ego.s + ds * np.arange(n + 1)
-    zeros = np.zeros(n + 1)
-    return RefinedPath(s=s, l=np.full(n + 1, centre), dl=zeros, ddl=zeros.copy(), dddl=zeros.copy())
-
-
-def shifted_previous(inp: PlanningInput, ds: float, n: int, min_cover: float) -> RefinedPath | None:
-    """The previous plan resampled at the ego's new stations, if it reaches ``min_cover``
-    metres ahead; past its end the path holds its last offset with zero derivatives."""
-    if inp.previous is None:
-        return None
-    old = inp.previous.path
-    if old.s.size < 2 or old.s[0] > inp.ego.s or old.s[-1] - inp.ego.s < min_cover:
-        return None
-    s = inp.ego.s + ds * np.arange(n + 1)
-    inside = s <= old.s[-1]
-
-    def resample(values: np.ndarray) -> np.ndarray:
-        return np.where(inside, np.interp(s, old.s, values), 0.0)
-
-    return RefinedPath(
-        s=s,
-        l=np.interp(s, old.s, old.l),
-        dl=resample(old.dl),
-        ddl=resample(old.ddl),
-        dddl=resample(old.dddl),
-    )
+from planner.stitching import start_state
 
 
 def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> float:
@@ -76,26 +51,40 @@ def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> 
     return float(grid.s[max(first - 1, 0)])
 
 
+def previous_step(previous: Plan | None) -> float | None:
+    """The MPC step Δs of the previous plan (its station spacing), if there is one."""
+    if previous is None or previous.path.s.size < 2:
+        return None
+    return float(previous.path.s[1] - previous.path.s[0])
+
+
 class ProposedPlanner:
     """Algorithm 1 of the paper; satisfies :class:`planner.interface.Planner`.
 
-    The condensed MPC matrices and the QP solver workspace are built once here; each cycle
-    only updates vectors.
+    The condensed MPC matrices and the QP solver workspace are built once per quantised
+    step Δs (on first use) and cached; each cycle only updates vectors.
     """
 
     name = "proposed"
 
     def __init__(self, config: ProposedConfig | None = None) -> None:
         self.config = config if config is not None else ProposedConfig()
-        mpc = self.config.mpc
-        self._mpc = condense(mpc, self.config.ego)
-        self._backend = make_backend(mpc.solver, self._mpc.H, self._mpc.M, mpc.u_max, mpc.osqp_eps)
+        self._structures: dict[float, tuple[CondensedMpc, QpBackend]] = {}
+
+    def structure(self, ds: float) -> tuple[CondensedMpc, QpBackend]:
+        """The condensed MPC and its QP back end for step ``ds`` (built once, then cached)."""
+        if ds not in self._structures:
+            cfg = self.config.mpc
+            mpc = condense(cfg, self.config.ego, ds)
+            backend = make_backend(cfg.solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
+            self._structures[ds] = (mpc, backend)
+        return self._structures[ds]
 
     def _fallback(
-        self, inp: PlanningInput, status: PlanStatus, message: str, **parts: object
+        self, inp: PlanningInput, ds: float, status: PlanStatus, message: str, **parts: object
     ) -> Plan:
         cfg = self.config
-        n, ds = cfg.mpc.horizon, cfg.mpc.ds
+        n = cfg.mpc.horizon
         path = (
             None
             if status is PlanStatus.BLOCKED
@@ -106,15 +95,16 @@ class ProposedPlanner:
             message += "; keeping lane"
         else:
             message += "; previous plan shifted"
+        path = joined_to_ego(path, inp.ego, cfg.fallback.blend_distance)
         return Plan(planner=self.name, status=status, message=message, path=path, **parts)  # type: ignore[arg-type]
 
     def plan(self, inp: PlanningInput) -> Plan:
         """One planning cycle (see the module docstring for the outcomes)."""
         cfg = self.config
-        n, ds = cfg.mpc.horizon, cfg.mpc.ds
+        n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
         grid = build_grid(
-            inp.ego, inp.obstacles, inp.lanes, cfg.look_ahead, cfg.grid, cfg.safety, cfg.ego
+            inp.ego, inp.obstacles, inp.lanes, cfg.look_ahead(ds), cfg.grid, cfg.safety, cfg.ego
         )
         t1 = time.perf_counter()
         start = int(np.abs(grid.l - inp.ego.l).argmin())
@@ -141,6 +131,7 @@ class ProposedPlanner:
             times = StageTimes(grid=t1 - t0, search=t2 - t0, total=time.perf_counter() - t0)
             return self._fallback(
                 inp,
+                ds,
                 PlanStatus.BLOCKED,
                 why,
                 grid=grid,
@@ -153,11 +144,13 @@ class ProposedPlanner:
         rough = RoughPath(s=grid.s, l=grid.l[search.cells])
         stations = inp.ego.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
-            stations, rough, inp.ego, inp.obstacles, inp.lanes, cfg.corridor, cfg.safety
+            stations, rough, inp.ego, inp.obstacles, inp.lanes,
+            cfg.corridor.window(inp.ego.speed), cfg.safety,
         )
         t3 = time.perf_counter()
-        x_start = np.array([inp.ego.l, inp.ego.dl, inp.ego.ddl])
-        result = receding_horizon(self._mpc, self._backend, x_start, corridor)
+        origin = start_state(inp.ego, inp.previous, cfg.stitch)
+        mpc, backend = self.structure(ds)
+        result = receding_horizon(mpc, backend, origin.x, corridor)
         t4 = time.perf_counter()
         times = StageTimes(
             grid=t1 - t0, search=t2 - t0, corridor=t3 - t2, mpc=t4 - t3, total=t4 - t0
@@ -165,6 +158,7 @@ class ProposedPlanner:
         if result.path is None:
             return self._fallback(
                 inp,
+                ds,
                 PlanStatus.FALLBACK,
                 f"QP failed at receding step {result.solves}",
                 grid=grid,
@@ -177,7 +171,7 @@ class ProposedPlanner:
         return Plan(
             planner=self.name,
             status=PlanStatus.OK,
-            message=f"{grid.mode} grid",
+            message=f"{grid.mode} grid, {'stitched' if origin.stitched else 'measured'} start",
             grid=grid,
             rough=rough,
             corridor=corridor,

@@ -179,6 +179,9 @@ class CoSimulation:
                     raise FloatingPointError(f"vehicle output {bad} is not finite at t = {t:.2f} s")
                 s, l = road.project(out.x, out.y, s_hint)
                 s_hint = s
+                # tracking error against the plan being followed, taken before a replan
+                # replaces it (a fresh plan may start at the ego; see testbench.metrics)
+                error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
                 if k % plan_every == 0:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
@@ -191,7 +194,6 @@ class CoSimulation:
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)
                 accel, brake = speed_ctl.pedals(out.vx, dt, leader)
-                error = tracked.locate(out.x, out.y).error
                 cy, sy = math.cos(out.yaw), math.sin(out.yaw)
                 ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
                                 out.yaw, ego_length, geo.width)

@@ -7,7 +7,10 @@
 * Curvature of the driven path: ``yaw_rate / vx`` (0 below 1 m/s), i.e. the yaw-rate
   curvature; it ignores the side-slip rate, which is small at these speeds.
 * ``steering_angle_*``: the steering-wheel angle commanded to the vehicle [rad].
-* ``tracking_error_*``: |lateral distance| between the CoG and the planned path.
+* ``tracking_error_*``: |lateral distance| between the CoG and the planned path the driver is
+  following, evaluated each controller step *before* a replan replaces that path (at t = 0,
+  where there is no earlier plan, it is 0). It is not zero by construction: the proposed
+  planner starts a new plan from the previous plan's state (stitching), not from the ego.
 
 Wall-clock measurements are listed in :data:`TIMING_METRICS`: everything else is a function
 of the scenario and seed only, identical run to run.

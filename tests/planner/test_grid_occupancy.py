@@ -55,7 +55,7 @@ def test_stacked_boxes_equal_single_boxes():
 
 def test_adaptive_mode_and_moving_target_at_arrival_time():
     lanes = LaneLayout.uniform(3, 3.5, 0)
-    cfg, safety, geo = GridConfig(), SafetyConfig(), EgoGeometry()
+    cfg, safety, geo = GridConfig(), SafetyConfig(0.3, 1.0, 0.0), EgoGeometry()
     grid = build_grid(EGO, (), lanes, 200.0, cfg, safety, geo)
     assert grid.mode == "cruise" and grid.dl == 0.0 and grid.l.tolist() == [0.0]
     assert not grid.occupied.any() and grid.s[0] == EGO.s and grid.s[-1] == EGO.s + 200.0

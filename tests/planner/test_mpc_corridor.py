@@ -35,7 +35,7 @@ def test_eqs_15_16_corridor_update_by_hand():
     obs = (ObstacleTrack("o", s=30.0, l=1.0, length=4.0, width=2.0),)
     rough_left = RoughPath(s=stations, l=np.array([0, 0, 3.5, 3.5, 3.5, 0.0]))
     c = build_corridor(
-        stations, rough_left, ego, obs, LANES, CorridorConfig(0.0), SafetyConfig(0.3, 1.0)
+        stations, rough_left, ego, obs, LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
     )
     # box s in [27, 33] covers only station 30 (cells of +-5 m); path mean 3.5 >= 1: left,
     # eq. 15: l_min = max(1.75, 1 + 1 + 0.3)
@@ -43,7 +43,7 @@ def test_eqs_15_16_corridor_update_by_hand():
     np.testing.assert_allclose(c.l_max, [1.75, 1.75, 5.25, 5.25, 5.25, 1.75])
     rough_right = RoughPath(s=stations, l=np.array([0, 0, 0.0, -0.5, 0, 0.0]))
     c = build_corridor(
-        stations, rough_right, ego, obs, LANES, CorridorConfig(0.0), SafetyConfig(0.3, 1.0)
+        stations, rough_right, ego, obs, LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
     )
     assert c.l_max[3] == pytest.approx(-0.3)  # eq. 16: min(1.75, 1 - 1 - 0.3)
     assert c.l_min[3] == -1.75
@@ -66,7 +66,7 @@ def test_corridor_never_intersects_the_box():
             ),
         )
         rough = RoughPath(s=stations, l=rng.choice([0.0, 3.5, 7.0], size=41))
-        c = build_corridor(stations, rough, ego, obs, LANES, CorridorConfig(), SafetyConfig())
+        c = build_corridor(stations, rough, ego, obs, LANES, CorridorConfig().window(ego.speed), SafetyConfig())
         box = boxes_along_path(obs, stations, ego, 1.0, 0.3)
         hit = (stations + 2.5 > box.s_min[0]) & (stations - 2.5 < box.s_max[0])
         overlap = (c.l_min < box.l_max[0]) & (c.l_max > box.l_min[0])
@@ -89,9 +89,9 @@ def test_eight_rows_equal_the_two_sided_rows():
 
 
 def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
-    cfg = MpcConfig(horizon=6, ds=5.0)
-    mpc = condense(cfg, GEO)
-    n, ds = cfg.horizon, cfg.ds
+    cfg, ds = MpcConfig(horizon=6), 5.0
+    mpc = condense(cfg, GEO, ds)
+    n = cfg.horizon
     A, B = system_matrices(ds)
     x0 = np.array([0.3, 0.01, 0.0])
     l_ref = np.full(n, 0.0)
@@ -128,10 +128,10 @@ def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
 
 @pytest.mark.parametrize("solver", ["daqp", "osqp"])
 def test_refined_path_satisfies_every_constraint(solver):
-    cfg = MpcConfig(solver=solver)
-    mpc = condense(cfg, GEO)
+    cfg, ds = MpcConfig(solver=solver), 5.0
+    mpc = condense(cfg, GEO, ds)
     backend = make_backend(solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
-    n, ds = cfg.horizon, cfg.ds
+    n = cfg.horizon
     st = ds * np.arange(2 * n + 1)
     lmin = np.full(st.size, -1.75)
     lmax = np.full(st.size, 1.75)

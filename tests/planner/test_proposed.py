@@ -66,7 +66,7 @@ def test_nan_in_ego_state_names_the_field():
     "obstacles",
     [
         [_car("t", 30.0, 0.0, vs=25.0)],
-        [_car("t", 20.0, 0.0, vs=20.0), _car("u", 150.0, 3.5, vs=28.0)],
+        [_car("t", 40.0, 0.0, vs=20.0), _car("u", 150.0, 3.5, vs=28.0)],
         [],
     ],
 )

@@ -57,8 +57,11 @@ def test_overtakes_without_collision(short_scenario, tmp_path, kind, controller)
     ego_end = ts["s"][-1]
     target_end = run.targets["s"][-1]
     assert ego_end > target_end + 5.0  # the ego ended ahead of the target
-    assert run.info["metrics"]["min_gap_m"] > 0.0
-    assert run.info["metrics"]["tracking_error_max_m"] < 0.5
+    m = run.info["metrics"]
+    assert m["min_gap_m"] > 1.0  # speed-dependent longitudinal and 1 m lateral margins
+    assert max(abs(m["lat_acc_max"]), abs(m["lat_acc_min"])) < 2.5  # a gentle overtake
+    assert m["tracking_error_max_m"] < 0.5
+    assert m["tracking_error_median_m"] > 0.0  # measured before each replan: not trivially 0
     assert len(run.plans) == 181  # cycles at t = 0, 0.1, ..., 18 s
 
 

@@ -1,0 +1,76 @@
+"""Paths of the proposed planner when the QP fails or the road is blocked.
+
+Both fallback paths (the previous plan resampled, or the centre of the ego's lane) are joined
+to the ego: the offset between the ego's (l, l') and the path's at the ego's ``s`` decays to
+zero along a cubic Hermite blend over ``FallbackConfig.blend_distance`` metres, so the path
+starts exactly at the ego and the lateral controller sees no step in the tracking error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.corridor import lane_index
+from planner.records import EgoFrenetState, FloatArray, PlanningInput, RefinedPath
+
+
+def keep_lane_path(inp: PlanningInput, ds: float, n: int) -> RefinedPath:
+    """Straight path on the centre of the lane the ego is in, N + 1 points Δs apart."""
+    centre = inp.lanes.lane_centers[int(lane_index(np.array(inp.ego.l), inp.lanes))]
+    s = inp.ego.s + ds * np.arange(n + 1)
+    zeros = np.zeros(n + 1)
+    return RefinedPath(s=s, l=np.full(n + 1, centre), dl=zeros, ddl=zeros.copy(), dddl=zeros.copy())
+
+
+def shifted_previous(inp: PlanningInput, ds: float, n: int, min_cover: float) -> RefinedPath | None:
+    """The previous plan resampled at the ego's new stations, if it reaches ``min_cover``
+    metres ahead; past its end the path holds its last offset with zero derivatives."""
+    if inp.previous is None:
+        return None
+    old = inp.previous.path
+    if old.s.size < 2 or old.s[0] > inp.ego.s or old.s[-1] - inp.ego.s < min_cover:
+        return None
+    s = inp.ego.s + ds * np.arange(n + 1)
+    inside = s <= old.s[-1]
+
+    def resample(values: np.ndarray) -> np.ndarray:
+        return np.where(inside, np.interp(s, old.s, values), 0.0)
+
+    return RefinedPath(
+        s=s,
+        l=np.interp(s, old.s, old.l),
+        dl=resample(old.dl),
+        ddl=resample(old.ddl),
+        dddl=resample(old.dddl),
+    )
+
+
+def hermite_decay(sigma: FloatArray, length: float) -> tuple[FloatArray, ...]:
+    """Cubic blend weights and their s-derivatives 0..3 for a unit offset (``h0``, value 1 and
+    slope 0 at ``sigma = 0``) and a unit slope (``h1``, value 0 and slope 1), both reaching
+    value and slope 0 at ``sigma = length`` and 0 beyond.
+
+    Returns ``(h0, h0', h0'', h0''', h1, h1', h1'', h1''')``.
+    """
+    t = np.clip(sigma / length, 0.0, 1.0)
+    inside = sigma < length
+    h0 = (2 * t**3 - 3 * t**2 + 1, (6 * t**2 - 6 * t) / length,
+          (12 * t - 6) / length**2, np.full_like(t, 12.0) / length**3)
+    h1 = ((t**3 - 2 * t**2 + t) * length, 3 * t**2 - 4 * t + 1,
+          (6 * t - 4) / length, np.full_like(t, 6.0) / length**2)
+    return tuple(np.where(inside, h, 0.0) for h in (*h0, *h1))
+
+
+def joined_to_ego(path: RefinedPath, ego: EgoFrenetState, length: float) -> RefinedPath:
+    """``path`` plus the decaying offset that makes it start at the ego's (l, l')."""
+    e0 = ego.l - float(np.interp(ego.s, path.s, path.l))
+    e1 = ego.dl - float(np.interp(ego.s, path.s, path.dl))
+    h = hermite_decay(path.s - ego.s, length)
+    offsets = [e0 * h[i] + e1 * h[4 + i] for i in range(4)]
+    return RefinedPath(
+        s=path.s,
+        l=path.l + offsets[0],
+        dl=path.dl + offsets[1],
+        ddl=path.ddl + offsets[2],
+        dddl=path.dddl + offsets[3],
+    )
