@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.corridor import lane_index
-from planner.records import EgoFrenetState, FloatArray, PlanningInput, RefinedPath
+from planner.records import EgoFrenetState, FloatArray, Plan, PlanningInput, RefinedPath
 
 
 def keep_lane_path(inp: PlanningInput, ds: float, n: int) -> RefinedPath:
@@ -22,27 +22,37 @@ def keep_lane_path(inp: PlanningInput, ds: float, n: int) -> RefinedPath:
     return RefinedPath(s=s, l=np.full(n + 1, centre), dl=zeros, ddl=zeros.copy(), dddl=zeros.copy())
 
 
-def shifted_previous(inp: PlanningInput, ds: float, n: int, min_cover: float) -> RefinedPath | None:
-    """The previous plan resampled at the ego's new stations, if it reaches ``min_cover``
-    metres ahead; past its end the path holds its last offset with zero derivatives."""
-    if inp.previous is None:
+def resample_previous(
+    previous: Plan | None, s: FloatArray, min_cover: float
+) -> RefinedPath | None:
+    """The previous plan's path at stations ``s``, or None when it does not cover ``s[0]`` or
+    ends less than ``min_cover`` metres past it. Shared by the proposed planner and the
+    baseline.
+
+    l, l' and l'' are interpolated linearly and l''' is taken piecewise constant (both
+    planners' paths hold l''' constant between stations); past its end the path holds its
+    last l with zero derivatives.
+    """
+    if previous is None:
         return None
-    old = inp.previous.path
-    if old.s.size < 2 or old.s[0] > inp.ego.s or old.s[-1] - inp.ego.s < min_cover:
+    old = previous.path
+    if old.s.size < 2 or not old.s[0] <= s[0] <= old.s[-1] - min_cover:
         return None
-    s = inp.ego.s + ds * np.arange(n + 1)
     inside = s <= old.s[-1]
-
-    def resample(values: np.ndarray) -> np.ndarray:
-        return np.where(inside, np.interp(s, old.s, values), 0.0)
-
+    seg = np.clip(np.searchsorted(old.s, s, side="right") - 1, 0, old.s.size - 1)
     return RefinedPath(
         s=s,
         l=np.interp(s, old.s, old.l),
-        dl=resample(old.dl),
-        ddl=resample(old.ddl),
-        dddl=resample(old.dddl),
+        dl=np.interp(s, old.s, old.dl) * inside,
+        ddl=np.interp(s, old.s, old.ddl) * inside,
+        dddl=old.dddl[seg] * inside,
     )
+
+
+def shifted_previous(inp: PlanningInput, ds: float, n: int, min_cover: float) -> RefinedPath | None:
+    """The previous plan at the ego's new stations, N + 1 points Δs apart
+    (:func:`resample_previous`)."""
+    return resample_previous(inp.previous, inp.ego.s + ds * np.arange(n + 1), min_cover)
 
 
 def hermite_decay(sigma: FloatArray, length: float) -> tuple[FloatArray, ...]:

@@ -1,7 +1,8 @@
 """What the baseline returns when it cannot make a fresh plan.
 
 * ``fallback`` (QP infeasible or failed): the previous plan's path resampled at this cycle's
-  stations when it still reaches ``min_cover`` ahead of the ego, else a keep-lane path.
+  stations when it still reaches ``min_cover`` ahead of the ego (the proposed planner's
+  :func:`planner.fallback.resample_previous`), else a keep-lane path.
 * ``blocked`` (no collision-free DP path): the keep-lane path and a stop point
   ``stop_buffer`` before its first conflict with a target.
 
@@ -17,7 +18,7 @@ import numpy as np
 from planner.baseline.clearance import clearance, ego_half_extents
 from planner.baseline.config import BaselineConfig
 from planner.baseline.quintic import evaluate, quintic_coefficients
-from planner.records import FloatArray, Plan, PlanningInput, RefinedPath
+from planner.records import FloatArray, PlanningInput, RefinedPath
 
 
 def keep_lane_path(s: FloatArray, inp: PlanningInput, config: BaselineConfig) -> RefinedPath:
@@ -32,29 +33,6 @@ def keep_lane_path(s: FloatArray, inp: PlanningInput, config: BaselineConfig) ->
     l, dl, ddl, dddl = (evaluate(coeffs, sigma, k) for k in range(4))
     return RefinedPath(
         s=s, l=np.where(inside, l, target), dl=dl * inside, ddl=ddl * inside, dddl=dddl * inside
-    )
-
-
-def shifted_previous(previous: Plan | None, s: FloatArray, min_cover: float) -> RefinedPath | None:
-    """The previous plan's path at stations ``s``, or None when it does not cover ``s[0]`` or
-    ends less than ``min_cover`` metres past it (the proposed planner's rule).
-
-    l, l', l'' are interpolated linearly, l''' taken piecewise constant; past its end the path
-    holds its last l with zero derivatives.
-    """
-    if previous is None:
-        return None
-    old = previous.path
-    if len(old.s) < 2 or not old.s[0] <= s[0] <= old.s[-1] - min_cover:
-        return None
-    inside = s <= old.s[-1]
-    seg = np.clip(np.searchsorted(old.s, s, side="right") - 1, 0, len(old.s) - 1)
-    return RefinedPath(
-        s=s,
-        l=np.interp(s, old.s, old.l),
-        dl=np.interp(s, old.s, old.dl) * inside,
-        ddl=np.interp(s, old.s, old.ddl) * inside,
-        dddl=old.dddl[seg] * inside,
     )
 
 

@@ -18,10 +18,11 @@ import numpy as np
 
 from planner.baseline.config import BaselineConfig
 from planner.baseline.dp_path import DpPath, EdgeShapeCache, plan_dp_path
-from planner.baseline.fallback import first_conflict_s, keep_lane_path, shifted_previous
+from planner.baseline.fallback import first_conflict_s, keep_lane_path
 from planner.baseline.path_bounds import PathBounds, path_bounds
 from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver
 from planner.baseline.stitching import stitched_input
+from planner.fallback import resample_previous
 from planner.records import (
     FloatArray,
     Plan,
@@ -90,7 +91,7 @@ class BaselinePlanner:
             "qp_iterations": solution.iterations,
         }
         if not solution.solved:
-            previous = shifted_previous(inp.previous, s, self.config.fallback.min_cover)
+            previous = resample_previous(inp.previous, s, self.config.fallback.min_cover)
             path = previous if previous is not None else keep_lane_path(s, inp, self.config)
             what = "previous plan shifted" if previous is not None else "keep lane"
             return Plan(

@@ -7,7 +7,6 @@ import pytest
 
 from planner.baseline import BaselineConfig, BaselinePlanner
 from planner.baseline.config import DpPathConfig, EgoGeometry, StitchingConfig
-from planner.baseline.stitching import state_on_path
 from planner.obstacles import box_along_path
 from planner.records import (
     EgoFrenetState,
@@ -17,6 +16,7 @@ from planner.records import (
     PlanningInput,
     PlanStatus,
 )
+from planner.stitching import path_state
 
 EGO_SPEED = 110 / 3.6
 TARGET_SPEED = 90 / 3.6
@@ -175,11 +175,11 @@ def test_stitching_starts_from_the_previous_plan_within_half_a_metre():
         assert ("previous plan" in plan.message) == stitched
 
 
-def test_state_on_path_integrates_the_piecewise_constant_jerk():
+def test_path_state_integrates_the_piecewise_constant_jerk():
     plan = BaselinePlanner().plan(
         PlanningInput(ego=_ego(), obstacles=(_target(40.0),), lanes=LaneLayout.uniform(2, 3.5, 0))
     )
     p = plan.path
     for k in (100, 250, 333):
-        end = state_on_path(p, float(p.s[k]) + 0.5)  # the next station, reached by integration
+        end = path_state(p, float(p.s[k]) + 0.5)  # the next station, reached by integration
         np.testing.assert_allclose(end, (p.l[k + 1], p.dl[k + 1], p.ddl[k + 1]), atol=1e-6)
