@@ -47,12 +47,13 @@ def clearance(
     ``half_extents``; ``l`` and the extents have any leading shape and a last axis matching
     the stations ``s`` (P,).
 
-    A point collides when the longitudinal gap is below ``buffers.longitudinal`` and the
+    A point collides when the longitudinal gap is below ``buffers.longitudinal(v)`` and the
     lateral gap below ``buffers.lateral`` at the same time (the target box inflated by the
     buffers overlaps the ego box).
     """
     s = np.asarray(s, dtype=float)
     ego_half_s, ego_half_l = half_extents
+    buffer_s = buffers.longitudinal(ego.speed)
     gaps: list[FloatArray] = []
     collision = np.zeros(np.broadcast_shapes(np.shape(l), s.shape), dtype=bool)
     for track in obstacles:
@@ -62,5 +63,5 @@ def clearance(
         gap_s = np.abs(s - centre_s) - (0.5 * (box.s_max - box.s_min) + ego_half_s)
         gap_l = np.abs(l - centre_l) - (0.5 * (box.l_max - box.l_min) + ego_half_l)
         gaps.append(np.hypot(np.maximum(gap_s, 0.0), np.maximum(gap_l, 0.0)))
-        collision |= (gap_s < buffers.longitudinal) & (gap_l < buffers.lateral)
+        collision |= (gap_s < buffer_s) & (gap_l < buffers.lateral)
     return Clearance(gaps=tuple(gaps), collision=collision)

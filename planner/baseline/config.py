@@ -138,16 +138,24 @@ class DpPathConfig:
 class ObstacleBuffers:
     """Clearance kept to every target, shared by the DP collision test and the path bounds.
 
-    ``lateral`` is Apollo's ``obstacle_lat_buffer`` (0.4 m); the longitudinal buffer is added
-    to the target box ends (Apollo's path bounds use the bare s-range of the obstacle and the
-    ego's own extent; we add the ego half length plus this buffer explicitly).
+    Apollo's ``obstacle_lat_buffer`` is 0.4 m and its path bounds use the bare s-range of the
+    obstacle. For a like-for-like comparison the baseline keeps exactly the clearance the
+    proposed planner keeps (:class:`planner.config.SafetyConfig`): ``lateral`` = 1 m beside a
+    target, and ``max(longitudinal_min, time_gap * speed)`` in front of and behind it (15 m at
+    110 km/h). With Apollo's 0.4 m the baseline nudges past a target half a lane over instead
+    of changing lanes, which would flatter its lateral acceleration and cost it safety.
     """
 
-    lateral: float = 0.4  # [m] obstacle_lat_buffer
-    longitudinal: float = 1.0  # [m]
+    lateral: float = 1.0  # [m] (Apollo obstacle_lat_buffer: 0.4)
+    longitudinal_min: float = 2.0  # [m]
+    time_gap: float = 0.5  # [s]
 
     def __post_init__(self) -> None:
         _require_non_negative(self, _all_names(self))
+
+    def longitudinal(self, speed: float) -> float:
+        """Buffer [m] added in front of and behind every target at ego speed ``speed``."""
+        return max(self.longitudinal_min, self.time_gap * speed)
 
 
 @dataclass(frozen=True)

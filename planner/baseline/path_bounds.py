@@ -52,7 +52,7 @@ def path_bounds(
             track,
             s,
             inp.ego,
-            inflate_s=0.5 * config.ego.length + config.buffers.longitudinal,
+            inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
             inflate_l=half + config.buffers.lateral,
         )
         covered = (s >= box.s_min) & (s <= box.s_max)

@@ -59,7 +59,7 @@ def test_one_target_passed_on_the_dp_side_clear_of_the_inflated_box(planner):
         target,
         s,
         inp.ego,
-        inflate_s=0.5 * config.ego.length + config.buffers.longitudinal,
+        inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
         inflate_l=half + config.buffers.lateral,
     )
     covered = (s >= box.s_min) & (s <= box.s_max)
@@ -88,19 +88,20 @@ def test_blocked_road_requests_a_stop_before_the_first_conflict(planner):
     )
     assert plan.status is PlanStatus.BLOCKED and plan.stop_request
     # keep-lane path is l = 0; the target in lane 0 is at 30 + 25 s / 30.56 when the ego is at s:
-    # gap 30 - s (1 - 25 / 30.56) - 2.45 - 2.468 < 1.0 m buffer from s > 132.45 m,
-    # first station 132.5 m, stop 5 m before
-    assert plan.stop_s == pytest.approx(127.5)
+    # gap 30 - s (1 - 25 / 30.56) - 2.45 - 2.468 < 15.28 m buffer (0.5 s x 30.56 m/s) from
+    # s > 53.92 m, first station 54.0 m, stop 5 m before
+    assert plan.stop_s == pytest.approx(49.0)
     np.testing.assert_allclose(plan.path.l, 0.0, atol=1e-12)
     assert plan.qp_solves == 0
-    # a faster car from behind in the ego lane would meet the keep-lane path from s = 62.4 m
-    # (|0.1455 s - 15| < 5.918): stopping cannot avoid it, so it leaves the stop point alone
+    # a faster car from behind in the ego lane is within the buffer of the keep-lane path from
+    # the start (|0.1455 s - 15| < 2.45 + 2.468 + 15.28): stopping cannot avoid it, so it
+    # leaves the stop point alone
     rear = ObstacleTrack(id="rear", s=-15.0, l=0.0, length=4.9, width=1.9, vs=35.0)
     with_rear = planner.plan(
         PlanningInput(ego=_ego(), obstacles=(*targets, rear), lanes=LaneLayout.uniform(2, 3.5, 0))
     )
     assert with_rear.status is PlanStatus.BLOCKED
-    assert with_rear.stop_s == pytest.approx(127.5)
+    assert with_rear.stop_s == pytest.approx(49.0)
 
 
 def _infeasible_config():
