@@ -75,21 +75,37 @@ class SafetyConfig:
 class GridConfig:
     """Frenet grid of eq. (1): fine resolution ``ds`` x ``dl`` when a target is in range.
 
-    ``max_lateral_cells`` limits how many lateral cells the rough path may move between two
-    consecutive stations. The grid length is not set here: it is ``2 * Np * Δs`` with the MPC
-    step Δs of the cycle (the last receding solve looks Np steps ahead of step Np - 1).
+    The grid length is not set here: it is ``(2 Np + 1/2) Δs`` with the MPC step Δs of the
+    cycle (:meth:`ProposedConfig.look_ahead`). The longitudinal resolution follows that step
+    (:meth:`step`): ``ds = max(ds_ratio * Δs, ds_min)``, so the grid has a fixed number of
+    stations (about ``(2 Np + 1/2) / ds_ratio``) at every speed instead of up to 140 at a
+    fixed 2.5 m. With the default ratio 1/2 every MPC station is a grid station and the one
+    between two of them is too, so the rough path is resolved twice as finely as the corridor
+    that is built from it. :func:`planner.grid.build_grid` shortens the step further when a
+    target's inflated box is shorter than it (see :func:`planner.grid.covering_step`).
+
+    ``max_slope`` is the steepest lateral move of the rough path, |Δl / Δs|, between two
+    stations; the number of lateral cells it may move per station scales with the step
+    (:meth:`lateral_cells`), so a lane change needs the same distance at any resolution. 0.2
+    is one 0.5 m cell per 2.5 m, the fixed grid this planner started from.
     """
 
-    ds: float = 2.5
+    ds_ratio: float = 0.5
+    ds_min: float = 0.5
     dl: float = 0.5
-    max_lateral_cells: int = 1
+    max_slope: float = 0.2
 
     def __post_init__(self) -> None:
-        _require_positive(self, ("ds", "dl", "max_lateral_cells"))
-        if not isinstance(self.max_lateral_cells, int):
-            raise PlannerInputError(
-                f"GridConfig.max_lateral_cells is {self.max_lateral_cells!r}; expected an int"
-            )
+        _require_positive(self, ("ds_ratio", "ds_min", "dl", "max_slope"))
+
+    def step(self, mpc_step: float) -> float:
+        """Longitudinal resolution [m] for MPC step ``mpc_step`` (see the class docstring)."""
+        return max(self.ds_ratio * mpc_step, self.ds_min)
+
+    def lateral_cells(self, ds: float) -> int:
+        """Lateral cells the rough path may move per station of length ``ds`` (>= 1):
+        the smallest count whose slope ``cells * dl / ds`` reaches ``max_slope``."""
+        return max(1, math.ceil(self.max_slope * ds / self.dl - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -122,11 +138,14 @@ class CorridorConfig:
     """Lateral safety corridor (eqs. 11-16).
 
     Away from obstacles the corridor is the lane the rough path is in, widened to every lane
-    the rough path visits within the lane-change window before or after the station, so the
-    MPC has room to spread a lane change over that distance. The window is the distance the
-    ego covers in ``lane_change_time`` (at least ``min_window``): the rough path changes lane
-    as late as the grid allows, and a window of a few seconds of travel is what lets the MPC
-    start the lane change early and keep it gentle (a fixed 50 m is 1.6 s at 110 km/h).
+    the rough path visits within the lane-change window ahead of the station, so the MPC has
+    room to start a lane change that far early. The window is the distance the ego covers in
+    ``lane_change_time`` (at least ``min_window``): the rough path changes lane as late as
+    the grid allows, and a window of a few seconds of travel is what lets the MPC start the
+    lane change early and keep it gentle (a fixed 50 m is 1.6 s at 110 km/h). The window is
+    also the taper length: a bound that moves inward (the lane being left, on a return) does
+    so at ``2 * lane_width / window``, so the corridor centre moves one lane width per window
+    and the corridor at the ego is centred on the ego (:mod:`planner.corridor`).
     """
 
     lane_change_time: float = 4.5

@@ -80,41 +80,49 @@ def backtrack(dist: FloatArray, parent: IntArray) -> IntArray | None:
     j = int(np.argmin(dist[-1]))
     if not np.isfinite(dist[-1, j]):
         return None
-    cells = np.empty(dist.shape[0], dtype=np.int64)
-    for i in range(dist.shape[0] - 1, -1, -1):
+    rows = parent.tolist()  # plain ints: the walk is sequential, one lookup per station
+    cells = [0] * len(rows)
+    for i in range(len(rows) - 1, -1, -1):
         cells[i] = j
-        j = int(parent[i, j])
-    return cells
+        j = rows[i][j]
+    return np.array(cells, dtype=np.int64)
 
 
 def search_layered(
     occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
 ) -> SearchResult:
-    """Vectorised layer-by-layer relaxation (eq. 8); see the module docstring."""
+    """Vectorised layer-by-layer relaxation (eq. 8); see the module docstring.
+
+    All per-call arrays are allocated up front: ``trans[i, j, m]`` is the cost of entering
+    cell (i, j) from lateral index ``j + offsets[m]`` (inf into an occupied cell), and the
+    distances live in an inf-padded ``(n_s, n_l + 2k)`` array whose sliding-window view
+    gives, for every cell of layer i, its 2k + 1 candidate predecessors of layer i - 1
+    without copying. One layer is then three NumPy calls (add, argmin, min); ``argmin``
+    returns the first minimum, i.e. the smallest predecessor index (the tie rule). The
+    predecessors are recovered from the winning offsets after the loop.
+    """
     _check(occupied, start, max_cells)
     n_s, n_l = occupied.shape
     k = max_cells
     offsets = np.arange(-k, k + 1)  # source index = target index + offset
-    rows = np.arange(n_l)
-    source = rows[:, None] + offsets[None, :]
     move = np.where(offsets > 0, cost.left, np.where(offsets < 0, cost.right, cost.straight))
-    trans = move[None, :] + cell_penalty(l, l0, cost)[:, None]
-    padded = np.full(n_l + 2 * k, np.inf)
-    dist = np.full((n_s, n_l), np.inf)
-    parent = np.full((n_s, n_l), -1, dtype=np.int64)
-    dist[0, start] = 0.0
-    padded[k + start] = 0.0
-    index = source + k
+    entry = move[None, :] + cell_penalty(l, l0, cost)[:, None]
+    trans = np.where(occupied[:, :, None], np.inf, entry[None, :, :])
+    padded = np.full((n_s, n_l + 2 * k), np.inf)
+    padded[0, k + start] = 0.0
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * k + 1, axis=1)
+    dist = padded[:, k : k + n_l]
+    best = np.empty((n_s, n_l), dtype=np.intp)
+    best[0] = k
+    cand = np.empty((n_l, 2 * k + 1))
     for i in range(1, n_s):
-        cand = padded[index]
-        cand += trans
-        best_k = cand.argmin(axis=1)
-        best = cand[rows, best_k]
-        best[occupied[i]] = np.inf
-        reached = np.isfinite(best)
-        dist[i] = best
-        parent[i] = np.where(reached, rows + offsets[best_k], -1)
-        padded[k : k + n_l] = best
+        np.add(windows[i - 1], trans[i], out=cand)
+        cand.argmin(axis=1, out=best[i])
+        cand.min(axis=1, out=dist[i])
+    reached = np.isfinite(dist)
+    parent = np.where(reached, np.arange(n_l)[None, :] + offsets[best], -1)
+    parent[0] = -1
+    dist = np.ascontiguousarray(dist)
     return SearchResult(dist=dist, parent=parent, cells=backtrack(dist, parent))
 
 

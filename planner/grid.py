@@ -9,6 +9,10 @@ moving left means a smaller ``j`` as in eq. 6).
 Mode ``"fine"`` when some target box (inflated by half the ego width plus the safety margin)
 overlaps a station of the grid; otherwise ``"cruise"``: the single lateral cell ``l_0`` with
 ``dl = 0``.
+
+The longitudinal step follows the MPC step (:meth:`planner.config.GridConfig.step`) and is
+shortened where a target's inflated box would otherwise be too short for it
+(:func:`covering_step`).
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import math
 import numpy as np
 
 from planner.config import EgoGeometry, GridConfig, SafetyConfig
-from planner.obstacles import boxes_along_path
+from planner.obstacles import arrival_speed, boxes_along_path
 from planner.occupancy import occupancy, station_overlap
 from planner.records import (
     EgoFrenetState,
@@ -56,41 +60,68 @@ def lateral_cells(lanes: LaneLayout, dl: float, ego_width: float) -> FloatArray:
     return l0 + dl * (n_left - np.arange(n_left + n_right + 1, dtype=float))
 
 
+def covering_step(
+    obstacles: tuple[ObstacleTrack, ...], ego: EgoFrenetState, inflate_s: float
+) -> float:
+    """Largest grid step [m] at which no target's inflated box falls between stations.
+
+    The cells ``s_i ± ds/2`` tile the s axis, so a box seen at one fixed position always
+    overlaps some cell (eq. 4). Two things can still go wrong with a coarse step:
+
+    * resolution: a box shorter than ``ds`` may contain no station at all, only cell edges;
+      hence ``ds <= L`` with ``L = length + 2 inflate_s`` the inflated box length;
+    * relative motion: the box is taken at the ego's arrival time at each station (eq. 2-3
+      with the constant-velocity prediction), so from one station to the next it moves by
+      ``ds vs / v`` while the station moves by ``ds``. The cell then slides over the box by
+      ``ds |1 - vs / v|``; the overlap test of eq. 4 is strict on both sides, so the box can
+      only be skipped when that slide reaches ``ds + L`` (an oncoming target, ``vs < 0``, or
+      one pulling away at more than twice the ego speed). Keeping the slide within ``L``
+      leaves a strict margin of one cell: ``ds |1 - vs / v| <= L``.
+
+    Both together: ``ds <= L / max(1, |1 - vs / v|)`` for every target. Returns ``inf`` when
+    there are no obstacles.
+    """
+    speed = arrival_speed(ego)
+    cap = math.inf
+    for track in obstacles:
+        length = track.length + 2.0 * inflate_s
+        cap = min(cap, length / max(1.0, abs(1.0 - track.vs / speed)))
+    return cap
+
+
 def build_grid(
     ego: EgoFrenetState,
     obstacles: tuple[ObstacleTrack, ...],
     lanes: LaneLayout,
     length: float,
+    ds: float,
     grid: GridConfig,
     safety: SafetyConfig,
     geometry: EgoGeometry,
 ) -> Grid:
     """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres and its occupancy.
 
-    The grid's obstacle boxes are inflated by ``w/2 + lateral_margin`` laterally and by
-    the speed-dependent longitudinal margin (:meth:`SafetyConfig.longitudinal_margin`)
-    longitudinally, because the rough path treats the ego as a point.
+    ``ds`` is the nominal longitudinal step (:meth:`GridConfig.step` of the cycle's MPC
+    step); it is shortened to :func:`covering_step` when a target box needs it, but not below
+    ``GridConfig.ds_min``. The grid's obstacle boxes are inflated by ``w/2 + lateral_margin``
+    laterally and by the speed-dependent longitudinal margin
+    (:meth:`SafetyConfig.longitudinal_margin`) longitudinally, because the rough path treats
+    the ego as a point.
     """
-    s = grid_stations(ego.s, grid.ds, length)
-    boxes = boxes_along_path(
-        obstacles,
-        s,
-        ego,
-        inflate_s=safety.longitudinal_margin(ego.speed),
-        inflate_l=0.5 * geometry.width + safety.lateral_margin,
-    )
+    if not (math.isfinite(ds) and ds > 0.0):
+        raise PlannerInputError(f"grid step ds is {ds!r}; expected a finite number > 0")
+    inflate_s = safety.longitudinal_margin(ego.speed)
+    ds = max(min(ds, covering_step(obstacles, ego, inflate_s)), grid.ds_min)
+    s = grid_stations(ego.s, ds, length)
+    inflate_l = 0.5 * geometry.width + safety.lateral_margin
+    boxes = boxes_along_path(obstacles, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
-    if not np.any(station_overlap(s, grid.ds, boxes) & on_road):
+    if not np.any(station_overlap(s, ds, boxes) & on_road):
         l0 = np.array([lanes.reference_l])
         return Grid(
-            s=s, l=l0, ds=grid.ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool), mode="cruise"
+            s=s, l=l0, ds=ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool), mode="cruise"
         )
     l = lateral_cells(lanes, grid.dl, geometry.width)
     return Grid(
-        s=s,
-        l=l,
-        ds=grid.ds,
-        dl=grid.dl,
-        occupied=occupancy(s, l, grid.ds, grid.dl, boxes),
-        mode="fine",
+        s=s, l=l, ds=ds, dl=grid.dl, occupied=occupancy(s, l, ds, grid.dl, boxes), mode="fine"
     )

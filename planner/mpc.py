@@ -47,6 +47,11 @@ from planner.config import EgoGeometry, MpcConfig
 from planner.qp import QpBackend
 from planner.records import Corridor, FloatArray, PlannerInputError, RefinedPath
 
+# [m] a start state this close to a corridor row's bound is on it, not outside: a state
+# reached by the previous receding solve with that row active sits on the bound up to solver
+# accuracy, and deciding "outside" on that noise would change which rows get widened.
+_ON_BOUND = 1e-7
+
 
 def system_matrices(ds: float) -> tuple[FloatArray, FloatArray]:
     """A and B of eq. 23 for step ``ds``."""
@@ -233,7 +238,10 @@ def _violates_first_rows(
     """Cheap pre-check: does the start state break the first step's front or rear row?"""
     front = x0[0] + mpc.geometry.d_front * x0[1]
     rear = x0[0] - mpc.geometry.d_rear * x0[1]
-    return not (lower[0] <= front <= upper[0] and lower[1] <= rear <= upper[1])
+    tol = _ON_BOUND
+    return not (
+        lower[0] - tol <= front <= upper[0] + tol and lower[1] - tol <= rear <= upper[1] + tol
+    )
 
 
 def _widen_for_start(
@@ -246,7 +254,7 @@ def _widen_for_start(
     free = shift[: 2 * n]  # row values of the zero-input prediction
     lo, hi = lower[: 2 * n], upper[: 2 * n]
     for rows in (slice(0, 2 * n, 2), slice(1, 2 * n, 2)):
-        bad = (start[rows] < lo[rows]) | (start[rows] > hi[rows])
+        bad = (start[rows] < lo[rows] - _ON_BOUND) | (start[rows] > hi[rows] + _ON_BOUND)
         lead = int(np.argmin(bad)) if not bad.all() else bad.size
         if lead == 0:
             continue
@@ -273,6 +281,7 @@ def receding_horizon(
     """
     n = mpc.config.horizon
     bounds = horizon_bounds(mpc, corridor)
+    f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
     states = np.empty((n + 1, 3))
     inputs = np.zeros(n + 1)
     states[0] = x_start
@@ -280,13 +289,15 @@ def receding_horizon(
     for k in range(n):
         x = states[k]
         shift = mpc.Mx @ x
-        f = mpc.Fx @ x - mpc.Fr @ bounds.l_ref[k]
-        lower, upper = bounds.lower[k].copy(), bounds.upper[k].copy()
+        f = mpc.Fx @ x - f_ref[k]
+        lower, upper = bounds.lower[k], bounds.upper[k]
         if k == 0 and _violates_first_rows(mpc, x, lower, upper):
+            lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
         result = backend.solve(f, lower - shift, upper - shift)
         iterations += result.iterations
         if result.x is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
+            lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
             result = backend.solve(f, lower - shift, upper - shift)
             iterations += result.iterations

@@ -31,9 +31,14 @@ class BoxAlongPath:
     l_max: FloatArray
 
 
+def arrival_speed(ego: EgoFrenetState) -> float:
+    """The speed [m/s] the arrival times are computed with: the ego's, at least crawling."""
+    return max(ego.speed, _MIN_SPEED)
+
+
 def arrival_times(stations: FloatArray, ego: EgoFrenetState) -> FloatArray:
     """Time [s] at which the ego reaches each station, at its current speed (>= 0)."""
-    speed = max(ego.speed, _MIN_SPEED)
+    speed = arrival_speed(ego)
     return np.maximum(np.asarray(stations, dtype=float) - ego.s, 0.0) / speed
 
 

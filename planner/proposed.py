@@ -10,8 +10,10 @@ Infeasibility is an outcome, never an exception:
   ego (:mod:`planner.fallback`).
 
 Each cycle the MPC step Δs follows the ego speed (:meth:`MpcConfig.step`), the grid covers
-2 Np Δs, and the MPC starts from the state given by the stitching rule
-(:mod:`planner.stitching`).
+(2 Np + 1/2) Δs with a longitudinal step that follows Δs (:meth:`GridConfig.step`, by default
+Δs / 2) and a lateral move per station scaled to keep the same maximum slope
+(:meth:`GridConfig.lateral_cells`), and the MPC starts from the state given by the stitching
+rule (:mod:`planner.stitching`).
 """
 
 from __future__ import annotations
@@ -104,7 +106,14 @@ class ProposedPlanner:
         n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
         grid = build_grid(
-            inp.ego, inp.obstacles, inp.lanes, cfg.look_ahead(ds), cfg.grid, cfg.safety, cfg.ego
+            inp.ego,
+            inp.obstacles,
+            inp.lanes,
+            cfg.look_ahead(ds),
+            cfg.grid.step(ds),
+            cfg.grid,
+            cfg.safety,
+            cfg.ego,
         )
         t1 = time.perf_counter()
         start = int(np.abs(grid.l - inp.ego.l).argmin())
@@ -114,7 +123,7 @@ class ProposedPlanner:
             start,
             inp.lanes.reference_l,
             cfg.cost,
-            cfg.grid.max_lateral_cells,
+            cfg.grid.lateral_cells(grid.ds),
         )
         t2 = time.perf_counter()
         starts_right = grid.l[start] < inp.lanes.reference_l - cfg.cost.center_band

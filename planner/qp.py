@@ -35,26 +35,50 @@ class QpBackend(Protocol):
 
 
 class DaqpBackend:
-    """DAQP (dense dual active set). Simple bounds first, then the rows of M; sense 0 marks
-    every row as an ordinary (inactive at start) inequality."""
+    """DAQP (dense dual active set) with one workspace, set up once: H is factorised and M
+    stored at construction (and again only after a failed solve), so a solve only updates f
+    and the bounds. Simple bounds come
+    first, then the rows of M. Every solve resets the sense flags to 0 (ordinary inactive
+    inequalities), so it starts from an empty active set whatever was solved before: the
+    result depends only on its own data, never on the previous solve."""
 
     def __init__(self, H: FloatArray, M: FloatArray, u_max: float) -> None:
         n = H.shape[0]
-        self._H = np.ascontiguousarray(H, dtype=float)
-        self._M = np.ascontiguousarray(M, dtype=float)
         self._n = n
         self._upper = np.empty(n + M.shape[0])
         self._lower = np.empty(n + M.shape[0])
         self._upper[:n] = u_max
         self._lower[:n] = -u_max
+        self._upper[n:] = np.inf
+        self._lower[n:] = -np.inf
         self._sense = np.zeros(n + M.shape[0], dtype=np.int32)
+        self._H = np.ascontiguousarray(H, dtype=float)
+        self._M = np.ascontiguousarray(M, dtype=float)
+        self._model = self._set_up()
+
+    def _set_up(self) -> daqp.Model:
+        """A fresh workspace: factorises H and stores M (the expensive part of a DAQP solve)."""
+        model = daqp.Model()
+        flag, _ = model.setup(
+            self._H, np.zeros(self._n), self._M, self._upper, self._lower, self._sense
+        )
+        if flag < 0:
+            raise PlannerInputError(
+                f"DAQP set-up failed (exit flag {flag}); expected a positive definite H"
+            )
+        return model
 
     def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
         """One DAQP solve (exit flag 1 = optimal, 2 = optimal but soft constraints violated)."""
         self._upper[self._n :] = upper
         self._lower[self._n :] = lower
-        x, _, flag, info = daqp.solve(self._H, f, self._M, self._upper, self._lower, self._sense)
+        self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
+        x, _, flag, info = self._model.solve()
         ok = flag == 1 and x is not None
+        if not ok:
+            # an infeasible solve leaves state in the workspace that the next update does not
+            # clear (the next solve would then differ from a solve from scratch): start anew
+            self._model = self._set_up()
         return QpResult(
             x=np.asarray(x, dtype=float) if ok else None, iterations=int(info["iterations"])
         )

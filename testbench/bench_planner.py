@@ -4,6 +4,8 @@ per-stage timer usable for any :class:`planner.interface.Planner`."""
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,33 +45,63 @@ def scenario1_situations(n: int, seed: int = 0) -> list[PlanningInput]:
     return inputs
 
 
-def measure_planner(
-    planner: Planner, inputs: list[PlanningInput], repeats: int
-) -> dict[str, float]:
-    """Cycle median / p95 and per-stage medians [s] over ``repeats`` passes over ``inputs``.
+@dataclass
+class _Samples:
+    """Per-cycle timings of one planner, gathered over a benchmark."""
 
-    ``mpc_solve_median_s`` is the median over cycles of (mpc stage time / qp_solves).
+    cycle: list[float] = field(default_factory=list)
+    grid: list[float] = field(default_factory=list)
+    search: list[float] = field(default_factory=list)
+    corridor: list[float] = field(default_factory=list)
+    mpc: list[float] = field(default_factory=list)
+    per_solve: list[float] = field(default_factory=list)
+
+    def add(self, planner: Planner, inp: PlanningInput) -> None:
+        t0 = time.perf_counter()
+        plan = planner.plan(inp)
+        self.cycle.append(time.perf_counter() - t0)
+        self.grid.append(plan.times.grid)
+        self.search.append(plan.times.search)
+        self.corridor.append(plan.times.corridor)
+        self.mpc.append(plan.times.mpc)
+        if plan.qp_solves > 0:
+            self.per_solve.append(plan.times.mpc / plan.qp_solves)
+
+    def summary(self) -> dict[str, float | None]:
+        return {
+            "cycle_median_s": float(np.median(self.cycle)),
+            "cycle_p95_s": float(np.percentile(self.cycle, 95)),
+            "grid": float(np.median(self.grid)),
+            "search": float(np.median(self.search)),
+            "corridor": float(np.median(self.corridor)),
+            "mpc": float(np.median(self.mpc)),
+            "mpc_solve_median_s": float(np.median(self.per_solve)) if self.per_solve else None,
+            "cycles": len(self.cycle),
+        }
+
+
+def measure_planners(
+    planners: Mapping[str, Planner], inputs: list[PlanningInput], repeats: int
+) -> dict[str, dict[str, float | None]]:
+    """Cycle median / p95 and per-stage medians [s] of each planner over ``repeats`` passes.
+
+    The planners are interleaved: for every repeat and input each planner plans once in turn,
+    so the drift of a noisy machine hits all of them alike and their ratio is meaningful.
+    ``mpc_solve_median_s`` is the median over cycles of (mpc stage time / qp_solves), None
+    for a planner that solved no QP.
     """
-    if repeats < 1 or not inputs:
-        raise ValueError("measure_planner needs at least one input and repeats >= 1")
-    cycles, grid, search, corridor, mpc, per_solve = [], [], [], [], [], []
+    if repeats < 1 or not inputs or not planners:
+        raise ValueError("measuring needs a planner, at least one input and repeats >= 1")
+    samples = {name: _Samples() for name in planners}
     for _ in range(repeats):
         for inp in inputs:
-            t0 = time.perf_counter()
-            plan = planner.plan(inp)
-            cycles.append(time.perf_counter() - t0)
-            grid.append(plan.times.grid)
-            search.append(plan.times.search)
-            corridor.append(plan.times.corridor)
-            mpc.append(plan.times.mpc)
-            if plan.qp_solves > 0:
-                per_solve.append(plan.times.mpc / plan.qp_solves)
-    return {
-        "cycle_median_s": float(np.median(cycles)),
-        "cycle_p95_s": float(np.percentile(cycles, 95)),
-        "grid": float(np.median(grid)),
-        "search": float(np.median(search)),
-        "corridor": float(np.median(corridor)),
-        "mpc": float(np.median(mpc)),
-        "mpc_solve_median_s": float(np.median(per_solve)) if per_solve else float("nan"),
-    }
+            for name, planner in planners.items():
+                samples[name].add(planner, inp)
+    return {name: s.summary() for name, s in samples.items()}
+
+
+def measure_planner(
+    planner: Planner, inputs: list[PlanningInput], repeats: int
+) -> dict[str, float | None]:
+    """:func:`measure_planners` for a single planner."""
+    return measure_planners({planner.name: planner}, inputs, repeats)[planner.name]

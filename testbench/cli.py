@@ -8,18 +8,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import json
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
+from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
 from testbench.planners import PLANNERS
 from testbench.scenario import Scenario
+from vehicle.factory import make_vehicle
+from vehicle.fmu_check import check_fmu
+from vehicle.fmu_map import load_mapping
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 PROGRESS_INTERVAL = 2.0  # [s] wall time between progress lines on stderr
@@ -49,17 +51,11 @@ def _progress(label: str) -> Callable[[float, float], None]:
     return report
 
 
-def _vehicle(kind: str, fmu_map: Path | None, parameters: dict[str, float] | None = None
-             ) -> Any:
-    factory = importlib.import_module("vehicle.factory")
-    return factory.make_vehicle(kind, fmu_map, parameters)
-
-
 def _run_one(scenario: Scenario, planner: str, vehicle_kind: str, fmu_map: Path | None,
              controller: str, out_dir: Path) -> str:
     from testbench.run import execute
 
-    vehicle = _vehicle(vehicle_kind, fmu_map)
+    vehicle = make_vehicle(vehicle_kind, fmu_map)
     try:
         outcome = execute(scenario, planner, vehicle, vehicle_kind, controller, out_dir,
                           _progress(f"{scenario.name}/{planner}"))
@@ -113,8 +109,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _build_report(run_dirs: list[Path], out_dir: Path) -> None:
-    build = importlib.import_module("reports.build")
-    pdf = build.build_report(run_dirs, out_dir)
+    from reports.build import build_report  # matplotlib is loaded only for reports
+
+    pdf = build_report(run_dirs, out_dir)
     sys.stderr.write(f"report written to {pdf}\n")
 
 
@@ -140,15 +137,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def cmd_fmu(args: argparse.Namespace) -> int:
     """Build the bundled FMU, or check an FMU against the vehicle interface."""
     if args.fmu_command == "build":
-        path = importlib.import_module("fmus.build").build_fmu(force=args.force)
+        path = build_fmu(force=args.force)
         print(path)
         return EXIT_OK
     fmu = Path(args.fmu)
     if not fmu.is_file():
         raise UsageError(f"{fmu}: file not found; expected an FMI 2.0 .fmu file")
-    mapping = (importlib.import_module("vehicle.fmu_map").load_mapping(args.fmu_map)
-               if args.fmu_map is not None else None)
-    problems = importlib.import_module("vehicle.fmu_check").check_fmu(fmu, mapping)
+    mapping = load_mapping(args.fmu_map) if args.fmu_map is not None else None
+    problems = check_fmu(fmu, mapping)
     for problem in problems:
         print(f"{fmu}: {problem}")
     if problems:

@@ -1,35 +1,34 @@
-"""The planners the testbench can run, by name, imported lazily (they pull in the solvers)."""
+"""The planners the testbench can run, by name."""
 
 from __future__ import annotations
 
-import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from planner.baseline import BaselineConfig, BaselinePlanner
+from planner.config import ProposedConfig
 from planner.interface import Planner
+from planner.proposed import ProposedPlanner
 
 
 @dataclass(frozen=True)
 class PlannerEntry:
-    """Where a planner and its configuration class live."""
+    """A planner class and its configuration class."""
 
-    module: str
-    cls: str
-    config_module: str
-    config_cls: str
+    planner: Callable[[Any], Planner]
+    config: Callable[[], Any]
 
     def default_config(self) -> Any:
         """A default-constructed configuration."""
-        return getattr(importlib.import_module(self.config_module), self.config_cls)()
+        return self.config()
 
     def make(self, config: Any) -> Planner:
         """The planner built with ``config``."""
-        return getattr(importlib.import_module(self.module), self.cls)(config)
+        return self.planner(config)
 
 
 PLANNERS: dict[str, PlannerEntry] = {
-    "proposed": PlannerEntry("planner.proposed", "ProposedPlanner",
-                             "planner.config", "ProposedConfig"),
-    "baseline": PlannerEntry("planner.baseline", "BaselinePlanner",
-                             "planner.baseline.config", "BaselineConfig"),
+    "proposed": PlannerEntry(ProposedPlanner, ProposedConfig),
+    "baseline": PlannerEntry(BaselinePlanner, BaselineConfig),
 }

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from planner.config import EgoGeometry, GridConfig, SafetyConfig
-from planner.grid import build_grid, grid_stations, lateral_cells
+from planner.grid import build_grid, covering_step, grid_stations, lateral_cells
 from planner.obstacles import BoxAlongPath, box_along_path, boxes_along_path
-from planner.occupancy import occupancy
+from planner.occupancy import occupancy, station_overlap
 from planner.records import EgoFrenetState, LaneLayout, ObstacleTrack, PlannerInputError
 
 EGO = EgoFrenetState(s=100.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
@@ -56,12 +56,12 @@ def test_stacked_boxes_equal_single_boxes():
 def test_adaptive_mode_and_moving_target_at_arrival_time():
     lanes = LaneLayout.uniform(3, 3.5, 0)
     cfg, safety, geo = GridConfig(), SafetyConfig(0.3, 1.0, 0.0), EgoGeometry()
-    grid = build_grid(EGO, (), lanes, 200.0, cfg, safety, geo)
+    grid = build_grid(EGO, (), lanes, 200.0, 2.5, cfg, safety, geo)
     assert grid.mode == "cruise" and grid.dl == 0.0 and grid.l.tolist() == [0.0]
     assert not grid.occupied.any() and grid.s[0] == EGO.s and grid.s[-1] == EGO.s + 200.0
     # target 20 m ahead at 10 m/s while the ego drives 20 m/s: meets at 40 m ahead (t = 2 s)
     tr = ObstacleTrack("t", s=120.0, l=0.0, length=4.0, width=2.0, vs=10.0)
-    grid = build_grid(EGO, (tr,), lanes, 200.0, cfg, safety, geo)
+    grid = build_grid(EGO, (tr,), lanes, 200.0, 2.5, cfg, safety, geo)
     assert grid.mode == "fine"
     rows = np.flatnonzero(grid.occupied.any(axis=1))
     # box centre at station s: 120 + 10 (s - 100) / 20; half length 2 + 1 (margin)
@@ -81,3 +81,36 @@ def test_ego_that_does_not_fit_is_an_input_error():
     )
     with pytest.raises(PlannerInputError, match="reference_l"):
         lateral_cells(lanes, 0.5, 1.868)
+
+
+def test_grid_step_and_lateral_cells_scale_with_the_mpc_step():
+    cfg = GridConfig()
+    assert cfg.step(8.5) == 4.25 and cfg.step(0.4) == cfg.ds_min == 0.5
+    # max slope 0.2 with 0.5 m cells: 1 cell per 2.5 m, ceil(0.2 * 4.25 / 0.5) = 2 per 4.25 m
+    assert [cfg.lateral_cells(ds) for ds in (1.25, 2.5, 4.25, 5.0, 5.01)] == [1, 1, 2, 2, 3]
+    for ds in (1.25, 2.5, 3.0, 4.25, 5.0):
+        assert cfg.lateral_cells(ds) * cfg.dl / ds >= cfg.max_slope - 1e-12
+
+
+def test_covering_step_keeps_every_box_on_a_station():
+    # ego 20 m/s; inflated lengths 4 + 2 * 3 = 10 m
+    slow = ObstacleTrack("a", s=150.0, l=0.0, length=4.0, width=2.0, vs=10.0)
+    oncoming = ObstacleTrack("b", s=400.0, l=3.5, length=4.0, width=2.0, vs=-40.0)
+    assert covering_step((), EGO, 3.0) == np.inf
+    assert covering_step((slow,), EGO, 3.0) == pytest.approx(10.0)
+    # |1 - (-40 / 20)| = 3: the cell slides 3 ds per station, at most 10 m
+    assert covering_step((slow, oncoming), EGO, 3.0) == pytest.approx(10.0 / 3.0)
+    lanes = LaneLayout.uniform(2, 3.5, 0)
+    safety, cfg, geo = SafetyConfig(0.3, 3.0, 0.0), GridConfig(), EgoGeometry()
+    missed_at_8 = 0
+    for s_b in np.arange(400.0, 424.0, 0.75):  # every phase of the target against the stations
+        track = ObstacleTrack("b", s=s_b, l=3.5, length=4.0, width=2.0, vs=-40.0)
+        grid = build_grid(EGO, (slow, track), lanes, 300.0, 8.0, cfg, safety, geo)
+        assert grid.ds == pytest.approx(10.0 / 3.0)
+        assert grid.occupied[:, grid.l > 2.0].any()
+        # the uncapped 8 m step lets the cell slide 24 m > 8 + 10 m per station: some phases miss
+        s8 = grid_stations(EGO.s, 8.0, 300.0)
+        missed_at_8 += not station_overlap(s8, 8.0, boxes_along_path((track,), s8, EGO, 3.0)).any()
+    assert missed_at_8 > 0
+    with pytest.raises(PlannerInputError, match="grid step ds"):
+        build_grid(EGO, (), lanes, 300.0, 0.0, cfg, safety, geo)

@@ -3,7 +3,7 @@ import pytest
 import scipy.linalg
 
 from planner.config import CorridorConfig, EgoGeometry, MpcConfig, SafetyConfig
-from planner.corridor import build_corridor
+from planner.corridor import build_corridor, taper_bounds
 from planner.mpc import (
     a_sub,
     b_sub,
@@ -66,7 +66,8 @@ def test_corridor_never_intersects_the_box():
             ),
         )
         rough = RoughPath(s=stations, l=rng.choice([0.0, 3.5, 7.0], size=41))
-        c = build_corridor(stations, rough, ego, obs, LANES, CorridorConfig().window(ego.speed), SafetyConfig())
+        window = CorridorConfig().window(ego.speed)
+        c = build_corridor(stations, rough, ego, obs, LANES, window, SafetyConfig())
         box = boxes_along_path(obs, stations, ego, 1.0, 0.3)
         hit = (stations + 2.5 > box.s_min[0]) & (stations - 2.5 < box.s_max[0])
         overlap = (c.l_min < box.l_max[0]) & (c.l_max > box.l_min[0])
@@ -157,3 +158,24 @@ def test_refined_path_satisfies_every_constraint(solver):
         rhs = b_sub(lmin[fi], lmax[fi], lmin[bi], lmax[bi], GEO.width)
         assert np.all(rows <= rhs + tol)
     assert p.l[-1] > 1.75 + 0.934  # the lane change happened
+
+
+def test_taper_withdraws_a_bound_at_the_slope_and_never_narrows():
+    st = 10.0 * np.arange(5)
+    lo, hi = taper_bounds(st, np.array([-1.75, -1.75, 1.75, 1.75, -1.75]),
+                          np.array([5.25, 1.75, 1.75, 5.25, 1.75]), 0.1)
+    np.testing.assert_allclose(hi, [5.25, 4.25, 3.25, 5.25, 4.25])  # drops 1 m per 10 m
+    np.testing.assert_allclose(lo, [-1.75, -1.75, -0.75, 0.25, -1.75])  # widening is immediate
+
+
+def test_corridor_is_centred_on_the_ego_and_the_shift_decays():
+    # ego on the lane line returning to lane 0 after the rough path has: one lane, 2 lanes road
+    lanes = LaneLayout.uniform(2, 3.5, 0)
+    stations = 10.0 * np.arange(9)
+    ego = EgoFrenetState(s=0.0, l=1.5, dl=0.0, ddl=0.0, speed=20.0)
+    rough = RoughPath(s=stations, l=np.zeros(9))
+    window = 35.0  # rate = 3.5 / 35 = 0.1 m per m: shift 1.5, 0.5, 0 at 0, 10, 20 m
+    c = build_corridor(stations, rough, ego, (), lanes, window, SafetyConfig())
+    np.testing.assert_allclose(c.l_min[:3], [-0.25, -1.25, -1.75])
+    np.testing.assert_allclose(c.l_max[:3], [3.25, 2.25, 1.75])
+    assert 0.5 * (c.l_min[0] + c.l_max[0]) == pytest.approx(ego.l)
