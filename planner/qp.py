@@ -58,6 +58,11 @@ class DaqpBackend:
 
     def _set_up(self) -> daqp.Model:
         """A fresh workspace: factorises H and stores M (the expensive part of a DAQP solve)."""
+        # set up with the rows unbounded: the bounds of the solve that failed may be crossed,
+        # which DAQP's set-up would reject as an overdetermined initial active set
+        self._upper[self._n :] = np.inf
+        self._lower[self._n :] = -np.inf
+        self._sense[:] = 0
         model = daqp.Model()
         flag, _ = model.setup(
             self._H, np.zeros(self._n), self._M, self._upper, self._lower, self._sense
@@ -69,7 +74,12 @@ class DaqpBackend:
         return model
 
     def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
-        """One DAQP solve (exit flag 1 = optimal, 2 = optimal but soft constraints violated)."""
+        """One DAQP solve (exit flag 1 = optimal, 2 = optimal but soft constraints violated).
+
+        Crossed bounds (an empty corridor) are reported infeasible without calling DAQP.
+        """
+        if np.any(lower > upper):
+            return QpResult(x=None, iterations=0)
         self._upper[self._n :] = upper
         self._lower[self._n :] = lower
         self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
