@@ -142,10 +142,10 @@ class CorridorConfig:
     room to start a lane change that far early. The window is the distance the ego covers in
     ``lane_change_time`` (at least ``min_window``): the rough path changes lane as late as
     the grid allows, and a window of a few seconds of travel is what lets the MPC start the
-    lane change early and keep it gentle (a fixed 50 m is 1.6 s at 110 km/h). The window is
-    also the taper length: a bound that moves inward (the lane being left, on a return) does
-    so at ``2 * lane_width / window``, so the corridor centre moves one lane width per window
-    and the corridor at the ego is centred on the ego (:mod:`planner.corridor`).
+    lane change early and keep it gentle (a fixed 50 m is 1.6 s at 110 km/h). The window also
+    sets how fast the corridor bounds may move along s (``lane_width / window`` and
+    ``2 * lane_width / window`` metres per metre), starting from the ego's footprint
+    (:mod:`planner.corridor`).
     """
 
     lane_change_time: float = 4.5
@@ -198,7 +198,7 @@ class MpcConfig:
     w_end: float = 15.0
     w_u: float = 20.0
     solver: str = "daqp"
-    osqp_eps: float = 1e-7
+    osqp_eps: float = 1e-9
 
     def __post_init__(self) -> None:
         _require_positive(

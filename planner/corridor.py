@@ -10,18 +10,28 @@ What is inflated where (so the ego's width is counted once):
 Away from obstacles the corridor is the lane the rough path is in, widened to every lane
 the rough path visits within the lane-change window *ahead* of the station
 (:meth:`CorridorConfig.window` W, a few seconds of travel), so a lane change has room to
-start early. Two rules then keep the corridor centre, the MPC reference, from moving faster
-than one lane width per window:
+start early. That target corridor steps where lanes join or leave it, and its centre is the
+MPC reference: a step of it right at the ego asks for a lane change within a few metres.
+Two corridors are therefore shaped from it (:func:`rate_limited_bounds`), both starting at
+the ego's station from the ego's footprint (centre +- half width):
 
-* taper (:func:`taper_bounds`): where a bound moves inward (the lane the path leaves, past
-  the station where it leaves it) it does not step but withdraws at ``2 * lane_width / W``;
-* centred on the ego (:func:`centre_on_ego`): the corridor is shifted sideways so its centre
-  at the ego is the ego, the shift shrinking at ``lane_width / W``. This keeps the corridor
-  continuous in time while the ego crosses a lane line. Counting the lane of the ego's centre
-  as visited instead collapses the corridor to one lane the instant that centre crosses the
-  line on the way back and asks for the rest of the return within a few metres; and a
-  corridor spanning two lanes from the ego on puts the reference on the lane line, 1.75 m
-  beside a car that has not started its lane change yet.
+* the constraint corridor (``l_min``, ``l_max``, eq. 27) also holds the whole target
+  corridor at the ego's station, widens at once where the target corridor widens (a lane
+  change is never held back by it, the ego always starts inside it) and moves inward by at
+  most ``lane_width / W`` per metre: half the rate of the reference corridor's bounds, so the
+  centre that the path follows never has the lane bound it is leaving catch up with it;
+* the reference corridor moves inward by at most ``2 * lane_width / W`` per metre and widens
+  at that same limited rate too, and after the obstacle cuts
+  it also narrows ahead of every inward step at that rate (:func:`anticipated_bounds`: a
+  target's cut shows in the reference before the target is reached); its centre, clipped
+  into the constraint corridor, is the MPC reference ``l_ref``. So the reference starts at
+  the ego and moves toward the target corridor's centre by at most one lane width in about
+  half a window instead of stepping (a lane the ego is leaving is released gradually).
+
+Ahead of the ego the reference is bound to the lanes, never to the ego's position, so a car
+that drifts inside its lane is pulled back to the lane centre rather than followed. This
+reference is a documented departure from the paper's pointwise ``(l_min + l_max) / 2``;
+``window`` = 0 restores the paper's corridor and reference exactly.
 
 Obstacle updates (eqs. 15-16) then cut the shaped corridor, so neither rule ever widens it
 into a target's box. ``window`` = 0 leaves the plain lane corridor with steps.
@@ -62,60 +72,57 @@ def lane_corridor(
     lanes: LaneLayout,
     window: float,
 ) -> tuple[FloatArray, FloatArray]:
-    """Lane bounds at ``stations`` spanning the lane of the path at the station and every lane
-    visited by the samples at most ``window`` metres ahead of it (no taper yet).
-
-    Bounds are clipped to the road edges.
-    """
+    """Target lane bounds at ``stations``: the lane of the path at the station and every lane
+    visited by the samples at most ``window`` metres ahead of it, clipped to the road."""
     centers = np.asarray(lanes.lane_centers, dtype=float)
     lane = lane_index(sample_l, lanes)
     ahead = sample_s[None, :] - stations[:, None]
     near = (ahead >= 0.0) & (ahead <= window)
-    lo_lane = np.where(near, lane[None, :], len(centers)).min(axis=1)
-    hi_lane = np.where(near, lane[None, :], -1).max(axis=1)
     own = lane_index(np.interp(stations, sample_s, sample_l), lanes)
-    lo_lane = np.minimum(lo_lane, own)
-    hi_lane = np.maximum(hi_lane, own)
+    lo_lane = np.minimum(np.where(near, lane[None, :], len(centers)).min(axis=1), own)
+    hi_lane = np.maximum(np.where(near, lane[None, :], -1).max(axis=1), own)
     half = 0.5 * lanes.lane_width
-    l_min = np.maximum(centers[lo_lane] - half, lanes.l_right)
-    l_max = np.minimum(centers[hi_lane] + half, lanes.l_left)
-    return l_min, l_max
+    return (np.maximum(centers[lo_lane] - half, lanes.l_right),
+            np.minimum(centers[hi_lane] + half, lanes.l_left))
 
 
-def centre_on_ego(
+def rate_limited_bounds(
     stations: FloatArray,
     l_min: FloatArray,
     l_max: FloatArray,
-    ego_l: float,
-    lanes: LaneLayout,
-    rate: float,
+    start: tuple[float, float],
+    slope: float,
+    limit_outward: bool,
 ) -> tuple[FloatArray, FloatArray]:
-    """The corridor shifted sideways so that its centre at the ego's station (``stations[0]``)
-    is the ego, the shift shrinking by ``rate`` metres per metre ahead; clipped to the road.
+    """Bounds that begin at ``start`` = (lower, upper) at ``stations[0]`` and then follow the
+    targets ``l_min`` / ``l_max``, moving inward by at most ``slope`` metres per metre, and
+    outward too when ``limit_outward`` (else outward moves are immediate).
 
-    The corridor keeps its width while shifted, so the ego is always inside it at its own
-    station, and the MPC reference (the centre) starts at the ego and moves away from it at
-    most ``rate`` per metre instead of stepping to the middle of a two-lane corridor.
+    With ``start`` ordered and ``l_min < l_max`` the bounds never cross: both move at the same
+    rate, and a bound that has reached its target is on the right side of the other's.
     """
-    offset = ego_l - 0.5 * (float(l_min[0]) + float(l_max[0]))
-    shift = np.sign(offset) * np.maximum(abs(offset) - rate * (stations - stations[0]), 0.0)
-    return (np.clip(l_min + shift, lanes.l_right, lanes.l_left),
-            np.clip(l_max + shift, lanes.l_right, lanes.l_left))
-
-
-def taper_bounds(
-    stations: FloatArray, l_min: FloatArray, l_max: FloatArray, slope: float
-) -> tuple[FloatArray, FloatArray]:
-    """Bounds that move inward along s at most ``slope`` metres per metre.
-
-    Going forward, ``l_max`` may drop and ``l_min`` may rise by at most ``slope * Δs`` per
-    step (they may widen at once); the result is never narrower than the input.
-    """
-    lo, hi = l_min.copy(), l_max.copy()
+    lo, hi = np.empty_like(l_min), np.empty_like(l_max)
+    lo[0], hi[0] = start
     steps = slope * np.diff(stations)
     for j, step in enumerate(steps, start=1):
-        hi[j] = max(hi[j], hi[j - 1] - step)
-        lo[j] = min(lo[j], lo[j - 1] + step)
+        out = step if limit_outward else np.inf
+        lo[j] = min(max(l_min[j], lo[j - 1] - out), lo[j - 1] + step)
+        hi[j] = min(max(l_max[j], hi[j - 1] - step), hi[j - 1] + out)
+    return lo, hi
+
+
+def anticipated_bounds(
+    stations: FloatArray, l_min: FloatArray, l_max: FloatArray, slope: float
+) -> tuple[FloatArray, FloatArray]:
+    """Bounds narrowed ahead of every inward step so that, read backwards from it, they move by
+    at most ``slope`` metres per metre: ``l_min[j] >= l_min[j+1] - slope Δs`` and
+    ``l_max[j] <= l_max[j+1] + slope Δs``. An obstacle cut or a closing lane then shows in
+    the reference before the station where it begins, not only after it."""
+    lo, hi = l_min.copy(), l_max.copy()
+    steps = slope * np.diff(stations)
+    for j in range(len(steps) - 1, -1, -1):
+        lo[j] = max(lo[j], lo[j + 1] - steps[j])
+        hi[j] = min(hi[j], hi[j + 1] + steps[j])
     return lo, hi
 
 
@@ -135,20 +142,48 @@ def build_corridor(
     lanes: LaneLayout,
     window: float,
     safety: SafetyConfig,
+    ego_width: float = 0.0,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
-    merged in, anchored on the ego and tapered (see the module docstring;
-    :meth:`CorridorConfig.window`). ``window`` = 0 gives the rough path's own lane with steps.
+    merged in and rate limited from the ego's footprint (``ego_width`` wide; see the module
+    docstring and :meth:`CorridorConfig.window`). ``window`` = 0 gives the
+    rough path's own lane with steps.
     """
     order = np.argsort(rough.s, kind="stable")
     l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
+    ref_min, ref_max = l_min, l_max
     if window > 0.0:
-        rate = lanes.lane_width / window
-        l_min, l_max = taper_bounds(stations, l_min, l_max, 2.0 * rate)
-        l_min, l_max = centre_on_ego(stations, l_min, l_max, ego.l, lanes, rate)
-    if not obstacles:
+        half, slope = 0.5 * ego_width, 2.0 * lanes.lane_width / window
+        start = (max(ego.l - half, lanes.l_right), min(ego.l + half, lanes.l_left))
+        ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, start, slope, True)
+        l_min, l_max = rate_limited_bounds(
+            stations, l_min, l_max, (min(start[0], l_min[0]), max(start[1], l_max[0])),
+            0.5 * slope, False,
+        )
+    if obstacles:
+        l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
+            stations, rough, ego, obstacles, lanes, safety, (l_min, l_max, ref_min, ref_max)
+        )
+    if window == 0.0:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
+    ref_min, ref_max = anticipated_bounds(stations, ref_min, ref_max, slope)
+    centre = np.clip(0.5 * (ref_min + ref_max), l_min + half, l_max - half)
+    return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre)
+
+
+def _cut_by_obstacles(
+    stations: FloatArray,
+    rough: RoughPath,
+    ego: EgoFrenetState,
+    obstacles: tuple[ObstacleTrack, ...],
+    lanes: LaneLayout,
+    safety: SafetyConfig,
+    bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Eqs. 13-16 applied to (l_min, l_max) pairs: the constraint and the reference corridor."""
+    lows = [b.copy() for b in bounds[0::2]]
+    highs = [b.copy() for b in bounds[1::2]]
     path_l = np.interp(stations, rough.s, rough.l)
     ds = float(stations[1] - stations[0]) if stations.size > 1 else 1.0
     boxes = boxes_along_path(
@@ -161,12 +196,14 @@ def build_corridor(
     covered = station_overlap(stations, ds, boxes)
     covered &= (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
     for k in range(len(obstacles)):
-        if not covered[k].any():
+        cov = covered[k]
+        if not cov.any():
             continue
         centre = 0.5 * (boxes.l_min[k] + boxes.l_max[k])
-        cov = covered[k]
-        if pass_left(path_l, cov, centre):
-            l_min[cov] = np.maximum(l_min[cov], boxes.l_max[k, cov])  # eq. 15
-        else:
-            l_max[cov] = np.minimum(l_max[cov], boxes.l_min[k, cov])  # eq. 16
-    return Corridor(s=stations, l_min=l_min, l_max=l_max)
+        left = pass_left(path_l, cov, centre)
+        for lo, hi in zip(lows, highs, strict=True):
+            if left:
+                lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
+            else:
+                hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
+    return lows[0], highs[0], lows[1], highs[1]

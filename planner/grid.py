@@ -7,8 +7,9 @@ for ``j = 0 .. n_left + n_right`` (eq. 1 with 0-based ``j``; index 0 is the left
 moving left means a smaller ``j`` as in eq. 6).
 
 Mode ``"fine"`` when some target box (inflated by half the ego width plus the safety margin)
-overlaps a station of the grid; otherwise ``"cruise"``: the single lateral cell ``l_0`` with
-``dl = 0``.
+overlaps a station of the grid, or when the ego is not in its reference lane (the return
+after an overtake is a manoeuvre, not cruising: its rough path must start where the ego is);
+otherwise ``"cruise"``: the single lateral cell ``l_0`` with ``dl = 0``.
 
 The longitudinal step follows the MPC step (:meth:`planner.config.GridConfig.step`) and is
 shortened where a target's inflated box would otherwise be too short for it
@@ -116,7 +117,8 @@ def build_grid(
     inflate_l = 0.5 * geometry.width + safety.lateral_margin
     boxes = boxes_along_path(obstacles, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
-    if not np.any(station_overlap(s, ds, boxes) & on_road):
+    in_reference_lane = abs(ego.l - lanes.reference_l) < 0.5 * lanes.lane_width
+    if in_reference_lane and not np.any(station_overlap(s, ds, boxes) & on_road):
         l0 = np.array([lanes.reference_l])
         return Grid(
             s=s, l=l0, ds=ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool), mode="cruise"

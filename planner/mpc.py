@@ -30,10 +30,10 @@ Start state outside the corridor (a target cutting in): for the leading steps wh
 row the start state itself violates, the bound is widened just enough to contain both the
 start state's and the zero-input prediction's row value, so the QP stays solvable and steers
 back; later rows are untouched. For the first solve this is done up front; for a later solve
-only when its QP is infeasible and its start breaks its first rows: solve k's rows are not
-exactly solve k-1's (the clipped indices b_i = max(., 1) and f_i = min(., N) of eq. 27 move
-with the window), so a start widened at step 0 can leave x_k just outside solve k's rows.
-Without the retry such a cycle fails and falls back.
+only when its QP is infeasible and its start breaks its first rows (a start widened at step
+0 can leave x_k just outside the unwidened rows of solve k). Every solve takes the rows of a
+station from the same corridor station (:func:`influence_indices`), so apart from that case
+a plan that solve k found feasible stays feasible for solve k + 1.
 """
 
 from __future__ import annotations
@@ -76,10 +76,23 @@ def prediction_matrices(ds: float, n: int) -> tuple[FloatArray, FloatArray]:
     return phi, gamma
 
 
-def influence_indices(n: int, ds: float, d1: float, d2: float) -> tuple[np.ndarray, np.ndarray]:
-    """f_i = min(i + ceil(d1/Δs), N) and b_i = max(i - ceil(d2/Δs), 1) for i = 1..N."""
-    i = np.arange(1, n + 1)
-    return (np.minimum(i + math.ceil(d1 / ds), n), np.maximum(i - math.ceil(d2 / ds), 1))
+def influence_indices(
+    n: int, ds: float, d1: float, d2: float, k: int = 0, last: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Corridor stations of the front and rear rows of steps i = 1..N of receding solve k.
+
+    With ``k = 0`` and ``last = N`` (the defaults) this is the paper's rule (eq. 27):
+    f_i = min(i + ceil(d1/Δs), N), b_i = max(i - ceil(d2/Δs), 1). Receding solve k covers
+    stations k+1 .. k+N of a corridor that extends to station ``last``; its rows are the ones
+    of the same *stations* as in every other solve: f = min(k + i + ceil(d1/Δs), last),
+    b = max(k + i - ceil(d2/Δs), 1). Clipping at the window's own end (k + N) or start
+    (k + 1) instead would give one station different rows in consecutive solves, and a
+    state that solve k planned inside its rows could break solve k+1's: the receding horizon
+    would lose the recursive feasibility that shared rows give it.
+    """
+    step = k + np.arange(1, n + 1)
+    last = n if last is None else last
+    return (np.minimum(step + math.ceil(d1 / ds), last), np.maximum(step - math.ceil(d2 / ds), 1))
 
 
 def a_sub(d1: float, d2: float) -> FloatArray:
@@ -136,8 +149,6 @@ class CondensedMpc:
     Fr: FloatArray
     M: FloatArray
     Mx: FloatArray
-    front: np.ndarray
-    rear: np.ndarray
 
 
 def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMpc:
@@ -169,7 +180,6 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
         else:
             sel[r, 3 * k - 2] = -1.0
             sel[r + 1, 3 * k - 1] = -1.0
-    front, rear = influence_indices(n, ds, d1, d2)
     return CondensedMpc(
         config=config,
         geometry=geometry,
@@ -183,8 +193,6 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
         Fr=Fr,
         M=sel @ gamma,
         Mx=sel @ phi + sel_x0,
-        front=front,
-        rear=rear,
     )
 
 
@@ -198,15 +206,17 @@ class HorizonBounds:
 
 
 def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
-    """Bounds and references of the N receding solves from a corridor of >= 2N stations."""
+    """Bounds and references of the N receding solves from a corridor of >= 2N + 1 stations
+    (station 0 at the ego; solve k's step i has its rows from :func:`influence_indices`)."""
     n = mpc.config.horizon
-    if corridor.s.size < 2 * n:
+    if corridor.s.size < 2 * n + 1:
         raise PlannerInputError(
-            f"corridor has {corridor.s.size} stations; the receding horizon needs >= {2 * n}"
+            f"corridor has {corridor.s.size} stations; the receding horizon needs >= {2 * n + 1}"
         )
     half = 0.5 * mpc.geometry.width
+    g = mpc.geometry
     k = np.arange(n)[:, None]
-    fi, bi = k + mpc.front[None, :], k + mpc.rear[None, :]
+    fi, bi = influence_indices(n, mpc.ds, g.d_front, g.d_rear, k, corridor.s.size - 1)
     lower = np.empty((n, 4 * n))
     upper = np.empty((n, 4 * n))
     lower[:, 0 : 2 * n : 2] = corridor.l_min[fi] + half
@@ -216,9 +226,7 @@ def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
     rate = np.tile([mpc.config.delta_dl_max, mpc.config.delta_ddl_max], n)
     lower[:, 2 * n :] = -rate
     upper[:, 2 * n :] = rate
-    centre = smoothed_reference(
-        0.5 * (corridor.l_min + corridor.l_max), mpc.config.reference_window
-    )
+    centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
     return HorizonBounds(lower=lower, upper=upper, l_ref=centre[k + np.arange(1, n + 1)])
 
 

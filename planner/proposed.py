@@ -154,7 +154,7 @@ class ProposedPlanner:
         stations = inp.ego.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
             stations, rough, inp.ego, inp.obstacles, inp.lanes,
-            cfg.corridor.window(inp.ego.speed), cfg.safety,
+            cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width,
         )
         t3 = time.perf_counter()
         origin = start_state(inp.ego, inp.previous, cfg.stitch)

@@ -157,11 +157,20 @@ class RoughPath:
 @dataclass(frozen=True, eq=False)
 class Corridor:
     """The lateral safety corridor (eqs. 11-16): l_min(s) <= l <= l_max(s) for the ego centre
-    line before the ego's half width is taken off."""
+    line before the ego's half width is taken off.
+
+    ``l_ref`` is the MPC's lateral reference at the same stations; None means the paper's
+    ``(l_min + l_max) / 2`` (:meth:`reference`).
+    """
 
     s: FloatArray
     l_min: FloatArray
     l_max: FloatArray
+    l_ref: FloatArray | None = None
+
+    def reference(self) -> FloatArray:
+        """The lateral reference: ``l_ref`` if set, else the corridor centre."""
+        return self.l_ref if self.l_ref is not None else 0.5 * (self.l_min + self.l_max)
 
 
 @dataclass(frozen=True, eq=False)

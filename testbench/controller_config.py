@@ -10,17 +10,25 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class StanleyConfig:
-    """Stanley front-axle controller with curvature feed-forward and yaw-rate damping.
+    """Stanley front-axle controller with slip feed-forward and yaw-rate damping.
 
-    ``delta = psi_e - atan(gain * e / (v + softening)) + understeer * v² k
-    - yaw_damping * (r - v k)``, tuned for 70-110 km/h. ``understeer`` defaults to the BMW 5
-    set's gradient m / L (lr / C_f - lf / C_r) = 1.4e-3 rad/(m/s²).
+    ``delta = psi_e - atan(gain * e / (v + softening)) + slip_feedforward * v² k
+    - yaw_damping * (r - v k)``, tuned for 70-110 km/h, with ``k`` the path curvature
+    averaged over ``preview_time`` of travel ahead of the front axle. In steady cornering on
+    the path the front axle moves along the path tangent, so the heading error at the front
+    axle is the front axle's side-slip direction and the road wheels must add the front tyres'
+    slip angle
+    ``alpha_f = m a_y l_r / (L C_f)``. ``slip_feedforward`` is that gradient for the BMW 5 set
+    (m 1564 kg, l_r 1.62 m, L 2.888 m, C_f 2 x 35 kN/rad): 1.253e-2 rad per m/s². Without it
+    the cross-track term has to supply it, which takes a steady offset of about 0.35 m on the
+    R = 500 m arc at 100 km/h.
     """
 
     gain: float = 1.5
     softening: float = 2.0  # [m/s]
     yaw_damping: float = 0.08  # [s]
-    understeer: float = 1.4e-3  # [rad s²/m] feed-forward understeer gradient
+    slip_feedforward: float = 1.253e-2  # [rad s²/m] front-axle slip angle per m/s²
+    preview_time: float = 0.5  # [s] curvature averaged over this much travel ahead
 
 
 @dataclass(frozen=True)

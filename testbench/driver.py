@@ -79,6 +79,22 @@ class TrackedPath:
         along = self.along[i] + t * (self.along[i + 1] - self.along[i])
         return PathPoint(i, error, heading, curvature, along)
 
+    def mean_curvature(self, start: int, along: float, length: float) -> float:
+        """Mean curvature over ``[along, along + length]``, summed from segment ``start`` on
+        (point samples weighted by their spacing; the end curvature held past the end)."""
+        total, covered = 0.0, 0.0
+        end = along + length
+        last = len(self.x) - 1
+        i = start
+        while i < last and covered < length:
+            lo, hi = max(self.along[i], along), min(self.along[i + 1], end)
+            if hi > lo:
+                total += 0.5 * (self.curvature[i] + self.curvature[i + 1]) * (hi - lo)
+                covered += hi - lo
+            i += 1
+        total += self.curvature[last] * (length - covered)
+        return total / length
+
     def point_at(self, along: float) -> tuple[float, float]:
         """Point at distance ``along`` from the start (end tangent extrapolated)."""
         i = self._hint
@@ -117,13 +133,16 @@ def _wheel_angle(config: ControllerConfig, road_wheel: float) -> float:
 
 
 class Stanley:
-    """Stanley steering at the front axle with curvature feed-forward and yaw damping.
+    """Stanley steering at the front axle with slip feed-forward and yaw damping.
 
-    On an arc the heading error at the front axle already supplies the kinematic steering
-    angle atan(L k) (the car's heading is the path tangent one wheelbase back), so the
-    curvature feed-forward is only the dynamic part, the understeer term ``K_us v² k``;
-    adding atan(L k) as well would double it and leave a steady offset of
-    ``(v + k_soft) L k / k_gain``.
+    On an arc the heading error at the front axle already supplies the steering that points
+    the front axle along the path (the kinematic angle plus the body's side slip there), so
+    the curvature feed-forward is only the front tyres' slip angle, proportional to the
+    lateral acceleration ``v² k`` (:class:`testbench.controller_config.StanleyConfig`);
+    adding atan(L k) as well would count the kinematic part twice. ``k`` is the path's mean
+    curvature over a short preview ahead of the front axle: the replanned path's curvature
+    varies from point to point, and the feed-forward (about 10 mrad of road-wheel angle per
+    1e-3 1/m at 100 km/h) would turn that into steering jolts.
     """
 
     name = "stanley"
@@ -139,11 +158,11 @@ class Stanley:
         fx = x + g.cg_to_front_axle * math.cos(yaw)
         fy = y + g.cg_to_front_axle * math.sin(yaw)
         foot = path.locate(fx, fy)
-        k = foot.curvature
+        k = path.mean_curvature(foot.index, foot.along, max(c.preview_time * speed, 1.0))
         delta = (
             wrap_angle(foot.heading - yaw)
             - math.atan2(c.gain * foot.error, speed + c.softening)
-            + c.understeer * speed * speed * k
+            + c.slip_feedforward * speed * speed * k
             - c.yaw_damping * (yaw_rate - speed * k)
         )
         return _wheel_angle(self.config, delta)

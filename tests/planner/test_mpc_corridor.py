@@ -1,9 +1,11 @@
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg
 
 from planner.config import CorridorConfig, EgoGeometry, MpcConfig, SafetyConfig
-from planner.corridor import build_corridor, taper_bounds
+from planner.corridor import build_corridor, rate_limited_bounds
 from planner.mpc import (
     a_sub,
     b_sub,
@@ -25,8 +27,10 @@ def test_eq23_matrices_and_indices():
     A, B = system_matrices(2.0)
     np.testing.assert_allclose(A, [[1, 2, 2], [0, 1, 2], [0, 0, 1]])
     np.testing.assert_allclose(B, [8 / 6, 2, 2])
-    f, b = influence_indices(20, 5.0, 2.1, 2.8)
+    f, b = influence_indices(20, 5.0, 2.1, 2.8)  # the paper's rule: clipped to 1..N
     assert f[0] == 2 and f[-1] == 20 and b[0] == 1 and b[4] == 4
+    f, b = influence_indices(20, 5.0, 2.1, 2.8, k=3, last=40)  # receding solve 3
+    assert f[0] == 5 and f[-1] == 24 and b[0] == 3 and b[4] == 7
 
 
 def test_eqs_15_16_corridor_update_by_hand():
@@ -150,32 +154,66 @@ def test_refined_path_satisfies_every_constraint(solver):
     assert np.all(np.abs(p.dddl) <= cfg.u_max + tol)
     assert np.all(np.abs(np.diff(p.dl)) <= cfg.delta_dl_max + tol)
     assert np.all(np.abs(np.diff(p.ddl)) <= cfg.delta_ddl_max + tol)
-    # executed state x_i is step 1 of receding solve i - 1: corridor at (i - 1) + f_1, b_1
-    f, b = influence_indices(n, ds, GEO.d_front, GEO.d_rear)
+    # executed state x_i is step 1 of receding solve i - 1; its rows: stations
+    # min(i + ceil(d1/ds), last) and max(i - ceil(d2/ds), 1)
     for i in range(1, n + 1):
-        fi, bi = i - 1 + f[0], i - 1 + b[0]
+        f, b = influence_indices(n, ds, GEO.d_front, GEO.d_rear, i - 1, st.size - 1)
+        fi, bi = f[0], b[0]
+        assert fi == min(i + math.ceil(GEO.d_front / ds), st.size - 1)
+        assert bi == max(i - math.ceil(GEO.d_rear / ds), 1)
         rows = a_sub(GEO.d_front, GEO.d_rear) @ x[i]
         rhs = b_sub(lmin[fi], lmax[fi], lmin[bi], lmax[bi], GEO.width)
         assert np.all(rows <= rhs + tol)
     assert p.l[-1] > 1.75 + 0.934  # the lane change happened
 
 
-def test_taper_withdraws_a_bound_at_the_slope_and_never_narrows():
+def test_rate_limited_bounds_by_hand():
     st = 10.0 * np.arange(5)
-    lo, hi = taper_bounds(st, np.array([-1.75, -1.75, 1.75, 1.75, -1.75]),
-                          np.array([5.25, 1.75, 1.75, 5.25, 1.75]), 0.1)
-    np.testing.assert_allclose(hi, [5.25, 4.25, 3.25, 5.25, 4.25])  # drops 1 m per 10 m
-    np.testing.assert_allclose(lo, [-1.75, -1.75, -0.75, 0.25, -1.75])  # widening is immediate
+    target_lo = np.array([-1.75, -1.75, 1.75, 1.75, -1.75])
+    target_hi = np.array([5.25, 1.75, 1.75, 5.25, 1.75])
+    # inward by at most 1 m per 10 m, outward at once
+    lo, hi = rate_limited_bounds(st, target_lo, target_hi, (-1.75, 5.25), 0.1, False)
+    np.testing.assert_allclose(hi, [5.25, 4.25, 3.25, 5.25, 4.25])
+    np.testing.assert_allclose(lo, [-1.75, -1.75, -0.75, 0.25, -1.75])
+    # outward limited too: from (0, 1) the upper bound climbs 1 m per station
+    lo, hi = rate_limited_bounds(st, target_lo, target_hi, (0.0, 1.0), 0.1, True)
+    np.testing.assert_allclose(hi, [1.0, 1.75, 1.75, 2.75, 1.75])
+    np.testing.assert_allclose(lo, [0.0, -1.0, 0.0, 1.0, 0.0])
 
 
-def test_corridor_is_centred_on_the_ego_and_the_shift_decays():
-    # ego on the lane line returning to lane 0 after the rough path has: one lane, 2 lanes road
-    lanes = LaneLayout.uniform(2, 3.5, 0)
+LANES2 = LaneLayout.uniform(2, 3.5, 0)
+WINDOW = 35.0  # slope 2 * 3.5 / 35 = 0.2 m per m: 2 m per 10 m station
+
+
+def test_return_releases_the_lane_the_ego_leaves_at_the_limited_rate():
+    # the ego straddles the lane line (centre 1.9 m, half width 0.934 m: 0.966 .. 2.834 m)
+    # on its way back to lane 0, where the rough path already is
     stations = 10.0 * np.arange(9)
-    ego = EgoFrenetState(s=0.0, l=1.5, dl=0.0, ddl=0.0, speed=20.0)
+    ego = EgoFrenetState(s=0.0, l=1.9, dl=0.0, ddl=0.0, speed=20.0)
     rough = RoughPath(s=stations, l=np.zeros(9))
-    window = 35.0  # rate = 3.5 / 35 = 0.1 m per m: shift 1.5, 0.5, 0 at 0, 10, 20 m
-    c = build_corridor(stations, rough, ego, (), lanes, window, SafetyConfig())
-    np.testing.assert_allclose(c.l_min[:3], [-0.25, -1.25, -1.75])
-    np.testing.assert_allclose(c.l_max[:3], [3.25, 2.25, 1.75])
-    assert 0.5 * (c.l_min[0] + c.l_max[0]) == pytest.approx(ego.l)
+    c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    # constraint: lane 0 plus the ego at its station, then lane 0 (inward 2 m per station)
+    np.testing.assert_allclose(c.l_max[:3], [2.834, 1.75, 1.75])
+    np.testing.assert_allclose(c.l_min, -1.75)
+    # reference corridor: (0.966, 2.834) -> (-1.034, 1.75) -> lane 0; centres 1.9, 0.358, 0
+    np.testing.assert_allclose(c.l_ref[:4], [1.9, 0.358, 0.0, 0.0])
+    # a car drifted inside its lane: the reference starts at it and is the lane centre after
+    drifted = EgoFrenetState(s=0.0, l=0.6, dl=0.0, ddl=0.0, speed=20.0)
+    c = build_corridor(stations, rough, drifted, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    np.testing.assert_allclose(c.l_max, 1.75)
+    np.testing.assert_allclose(c.l_ref, [0.6] + [0.0] * 8)
+
+
+def test_departure_widens_the_constraint_at_once_and_the_reference_gradually():
+    # rough path in lane 0 up to 30 m, in lane 1 from 40 m on; window 35 m
+    stations = 10.0 * np.arange(9)
+    ego = EgoFrenetState(s=0.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
+    rough = RoughPath(s=stations, l=np.where(stations >= 40.0, 3.5, 0.0))
+    c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    # station 0 sees lane 1 only beyond 35 m: one lane; from station 1 on both lanes at once
+    np.testing.assert_allclose(c.l_max, [1.75] + [5.25] * 8)
+    # lower bound leaves lane 0 once the path is in lane 1 (40 m), 2 m per station
+    np.testing.assert_allclose(c.l_min, [-1.75] * 4 + [0.25] + [1.75] * 4)
+    # reference corridor from the footprint (-0.934, 0.934): upper bound 2.934, 4.934, 5.25;
+    # lower bound -1.75 until it rises with the constraint's (0.25, 1.75)
+    np.testing.assert_allclose(c.l_ref, [0.0, 0.592, 1.592, 1.75, 2.75, 3.5, 3.5, 3.5, 3.5])

@@ -14,8 +14,10 @@ from testbench.speed_control import Leader, SpeedController, idm_acceleration
 
 GEO = DriverGeometry(wheelbase=2.9, cg_to_front_axle=1.3)
 CONFIG = ControllerConfig()
-# the kinematic model has no understeer, so its feed-forward gradient is zero
-KINEMATIC = dataclasses.replace(CONFIG, stanley=dataclasses.replace(CONFIG.stanley, understeer=0.0))
+# the kinematic model has no tyre slip, so its slip feed-forward is zero
+KINEMATIC = dataclasses.replace(
+    CONFIG, stanley=dataclasses.replace(CONFIG.stanley, slip_feedforward=0.0)
+)
 
 
 def kinematic_run(road, controller_kind, l0, speed=27.0, seconds=20.0, dt=0.01):

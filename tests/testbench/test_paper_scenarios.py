@@ -1,0 +1,80 @@
+"""Acceptance on the paper's three scenarios, full length, with the FMU vehicle.
+
+Every combination of planner (proposed, baseline) and driver (Stanley, pure pursuit) must
+complete without collision, really overtake (end ahead of every target that started ahead,
+back in the ego's lane where the road is free) and track its plan closely. The Python
+vehicle gives the same dynamics as the FMU (tests/vehicle), so one Python run per scenario
+suffices to show the code path is the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from testbench import metrics as run_metrics
+from testbench import scenario as scenarios
+from testbench.cosim import TARGET_LOG_FIELDS, CoSimulation
+from testbench.run import make_planner
+from vehicle.factory import make_vehicle
+
+TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
+
+
+def _simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str):
+    sc = scenarios.load(name)
+    planner, _ = make_planner(planner_kind, sc)
+    vehicle = make_vehicle(vehicle_kind)
+    try:
+        return sc, CoSimulation(sc, planner, vehicle, controller).run()
+    finally:
+        vehicle.close()
+
+
+COMBINATIONS = [
+    (name, planner, controller, "twotrack-fmu")
+    for name in ("scenario1", "scenario2", "scenario3")
+    for planner in ("proposed", "baseline")
+    for controller in ("stanley", "pure-pursuit")
+] + [(name, "proposed", "stanley", "twotrack") for name in ("scenario1", "scenario3")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "planner_kind", "controller", "vehicle_kind"), COMBINATIONS)
+def test_scenario_is_driven_safely(name, planner_kind, controller, vehicle_kind):
+    sc, result = _simulate(name, planner_kind, controller, vehicle_kind)
+    assert result.status == "completed", result.message
+    assert result.collisions == 0
+    assert result.min_gap > 1.0  # [m] never closer than 1 m to any target footprint
+    m = run_metrics.compute(result)
+    assert m["tracking_error_median_m"] < 0.2
+    assert m["tracking_error_max_m"] < 0.5
+
+    ego_s, ego_l = result.log["s"], result.log["l"]
+    start_ahead = result.target_log[0, :, TS] > ego_s[0]
+    assert start_ahead.any()
+    # every target that started ahead is behind the ego's rear at the end
+    assert np.all(result.target_log[-1, start_ahead, TS] < ego_s[-1] - 5.0)
+    # the ego changed lanes to overtake and is back on its lane centre at the end
+    lane_centre = sc.ego.lane * sc.lane_width
+    assert np.max(np.abs(ego_l - lane_centre)) > 0.75 * sc.lane_width
+    assert abs(ego_l[-1] - lane_centre) < 0.3
+
+
+@pytest.mark.slow
+def test_scenario3_cut_in_forces_a_replan():
+    """TG4 cuts into the middle lane while the ego overtakes TG3: the plans made just before
+    the cut-in end in the middle lane, the ones made just after it end in the left lane."""
+    sc, result = _simulate("scenario3", "proposed", "stanley", "twotrack-fmu")
+    assert result.status == "completed", result.message
+    ids = [t.id for t in sc.targets]
+    tg4_l = result.target_log[:, ids.index("TG4"), TL]
+    t = result.log["t"]
+    cut_start = t[np.argmax(tg4_l > 0.2)]  # TG4 begins to leave the right lane
+    assert 0.0 < cut_start < sc.duration
+    ends = {snap.t: float(snap.path_l[-1]) for snap in result.snapshots}
+    before = [ends[k] for k in ends if cut_start - 1.5 < k < cut_start]
+    after = [ends[k] for k in ends if cut_start + 1.0 < k < cut_start + 2.5]
+    assert before and after
+    assert max(before) < 1.5 * sc.lane_width  # heading back to the middle lane after TG3
+    assert min(after) > 1.5 * sc.lane_width  # replanned: stays left to pass TG4 as well
