@@ -33,10 +33,23 @@ class StanleyConfig:
 
 @dataclass(frozen=True)
 class PurePursuitConfig:
-    """Pure pursuit from the rear axle with look-ahead ``max(min_lookahead, time * v)``."""
+    """Pure pursuit from the rear axle with look-ahead ``d = max(min_lookahead, time * v)``
+    and a slip feed-forward ``(understeer + 2 L rear_slip / d) * v² k``.
+
+    Pure pursuit steers the rear axle onto a circle through the look-ahead point as if it
+    moved along the car's heading. A real car in a steady turn needs ``K_us a_y`` more
+    road-wheel angle than the kinematic ``L k``, and its rear axle moves at the rear slip
+    angle ``alpha_r = m a_y l_f / (L C_r)`` off its heading, which tilts the chord to the
+    look-ahead point by that angle (``2 L / d`` times it in road-wheel angle). Without the
+    feed-forward pure pursuit settles off the path on every curve. Values for the BMW 5 set:
+    K_us 2.95e-3 rad per m/s² (the model's measured 0.169 deg per m/s²) and
+    ``m l_f / (L C_r)`` = 1564 * 1.268 / (2.888 * 70e3) = 9.81e-3 rad per m/s².
+    """
 
     lookahead_time: float = 1.0  # [s]
     min_lookahead: float = 8.0  # [m]
+    understeer: float = 2.95e-3  # [rad s²/m] road-wheel angle per m/s² beyond L k
+    rear_slip: float = 9.81e-3  # [rad s²/m] rear-axle slip angle per m/s²
 
 
 @dataclass(frozen=True)

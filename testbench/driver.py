@@ -169,7 +169,9 @@ class Stanley:
 
 
 class PurePursuit:
-    """Pure pursuit from the rear axle with a speed-dependent look-ahead distance."""
+    """Pure pursuit from the rear axle with a speed-dependent look-ahead distance and a slip
+    feed-forward from the path's mean curvature up to the look-ahead point
+    (:class:`testbench.controller_config.PurePursuitConfig`)."""
 
     name = "pure-pursuit"
 
@@ -189,7 +191,9 @@ class PurePursuit:
         tx, ty = path.point_at(foot.along + lookahead)
         alpha = wrap_angle(math.atan2(ty - ry, tx - rx) - yaw)
         distance = math.hypot(tx - rx, ty - ry)
-        delta = math.atan2(2.0 * g.wheelbase * math.sin(alpha), distance)
+        k = path.mean_curvature(foot.index, foot.along, lookahead)
+        slip = c.understeer + 2.0 * g.wheelbase * c.rear_slip / max(distance, 1.0)
+        delta = math.atan2(2.0 * g.wheelbase * math.sin(alpha), distance) + slip * speed**2 * k
         return _wheel_angle(self.config, delta)
 
 

@@ -16,7 +16,9 @@ GEO = DriverGeometry(wheelbase=2.9, cg_to_front_axle=1.3)
 CONFIG = ControllerConfig()
 # the kinematic model has no tyre slip, so its slip feed-forward is zero
 KINEMATIC = dataclasses.replace(
-    CONFIG, stanley=dataclasses.replace(CONFIG.stanley, slip_feedforward=0.0)
+    CONFIG,
+    stanley=dataclasses.replace(CONFIG.stanley, slip_feedforward=0.0),
+    pure_pursuit=dataclasses.replace(CONFIG.pure_pursuit, understeer=0.0, rear_slip=0.0),
 )
 
 
