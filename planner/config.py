@@ -269,11 +269,13 @@ class StitchConfig:
 
     When the ego is within ``lateral_tolerance`` [m] of the previous plan at its ``s`` and its
     heading l' within ``heading_tolerance`` of the plan's, the new plan starts from the
-    previous plan's (l, l', l'') there; otherwise from the measured state.
+    previous plan's (l, l', l'') there; otherwise (or with ``enabled`` off) from the measured
+    state. Both planners use this rule, so they are compared with the same replanning.
     """
 
     lateral_tolerance: float = 0.3
     heading_tolerance: float = 0.03
+    enabled: bool = True
 
     def __post_init__(self) -> None:
         _require_positive(self, ("lateral_tolerance", "heading_tolerance"))

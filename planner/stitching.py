@@ -48,7 +48,7 @@ def path_state(path: RefinedPath, s: float) -> FloatArray | None:
 def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig) -> StartState:
     """The stitching rule of the module docstring."""
     measured = np.array([ego.l, ego.dl, ego.ddl])
-    if previous is None:
+    if previous is None or not config.enabled:
         return StartState(measured, stitched=False)
     planned = path_state(previous.path, ego.s)
     if (

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
+from planner.config import StitchConfig
+
 
 def _require_positive(record: object, names: tuple[str, ...]) -> None:
     """Raise ``ValueError`` naming the first field of ``names`` that is not a finite number > 0."""
@@ -242,17 +244,6 @@ class FallbackConfig:
 
 
 @dataclass(frozen=True)
-class StitchingConfig:
-    """Apollo's trajectory stitching (:mod:`planner.baseline.stitching`)."""
-
-    enabled: bool = True
-    lateral_threshold: float = 0.5  # [m] FLAGS_replan_lateral_distance_threshold
-
-    def __post_init__(self) -> None:
-        _require_non_negative(self, ("lateral_threshold",))
-
-
-@dataclass(frozen=True)
 class BaselineConfig:
     """All parameters of :class:`planner.baseline.BaselinePlanner`."""
 
@@ -262,4 +253,4 @@ class BaselineConfig:
     bounds: PathBoundsConfig = field(default_factory=PathBoundsConfig)
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
-    stitching: StitchingConfig = field(default_factory=StitchingConfig)
+    stitching: StitchConfig = field(default_factory=StitchConfig)

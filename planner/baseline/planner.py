@@ -39,7 +39,7 @@ class BaselinePlanner:
     """Apollo-style DP + piecewise-jerk QP planner (satisfies :class:`planner.interface.Planner`).
 
     Like Apollo it plans from the previous plan's state at the ego's station while the ego
-    stays within ``StitchingConfig.lateral_threshold`` of it (trajectory stitching), else from
+    stays close to it (:class:`planner.config.StitchConfig`, trajectory stitching), else from
     the measured state.
 
     Keeps one OSQP workspace per problem size and the DP's edge shapes between calls; plans

@@ -1,33 +1,27 @@
-"""Apollo's trajectory stitching, in the station domain.
+"""Trajectory stitching for the baseline: the proposed planner's rule, applied to the input.
 
 Apollo does not replan from the measured vehicle state every cycle: while the vehicle stays
-close to the last trajectory (``FLAGS_replan_lateral_distance_threshold``, 0.5 m) the new plan
-starts from the last trajectory's state at the matched point, so consecutive plans continue
-one another instead of restarting from a state that tracking errors keep perturbing. Here the
-matched point is the ego's station on the previous plan's path, whose state is evaluated
-exactly for a piecewise-constant l''' (the QP's path) by the proposed planner's
-:func:`planner.stitching.path_state`.
+close to the last trajectory (its ``FLAGS_replan_lateral_distance_threshold``, 0.5 m) the new
+plan starts from the last trajectory's state at the matched point. The baseline uses the
+proposed planner's rule for this (:func:`planner.stitching.start_state`, 0.3 m and 0.03 in
+l'), so that both planners are compared with the same replanning; here it replaces the ego's
+(l, l', l'') in the input the DP and the QP start from.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 
-from planner.baseline.config import StitchingConfig
+from planner.config import StitchConfig
 from planner.records import PlanningInput
-from planner.stitching import path_state
+from planner.stitching import start_state
 
 
-def stitched_input(inp: PlanningInput, config: StitchingConfig) -> tuple[PlanningInput, bool]:
+def stitched_input(inp: PlanningInput, config: StitchConfig) -> tuple[PlanningInput, bool]:
     """``inp`` with the ego's (l, l', l'') replaced by the previous plan's at the ego's station
-    when that plan covers it and lies within ``lateral_threshold``; and whether it did."""
-    previous = inp.previous
-    if not config.enabled or previous is None:
+    when :func:`planner.stitching.start_state` says so; and whether it did."""
+    start = start_state(inp.ego, inp.previous, config)
+    if not start.stitched:
         return inp, False
-    state = path_state(previous.path, inp.ego.s)
-    if state is None:
-        return inp, False
-    l, dl, ddl = (float(v) for v in state)
-    if abs(l - inp.ego.l) > config.lateral_threshold:
-        return inp, False
+    l, dl, ddl = (float(v) for v in start.x)
     return replace(inp, ego=replace(inp.ego, l=l, dl=dl, ddl=ddl)), True

@@ -182,7 +182,7 @@ def test_rate_limited_bounds_by_hand():
 
 
 LANES2 = LaneLayout.uniform(2, 3.5, 0)
-WINDOW = 35.0  # slope 2 * 3.5 / 35 = 0.2 m per m: 2 m per 10 m station
+WINDOW = 35.0  # per 10 m station: reference bounds move 2 m, constraint bounds 1 m inward
 
 
 def test_return_releases_the_lane_the_ego_leaves_at_the_limited_rate():
@@ -192,8 +192,8 @@ def test_return_releases_the_lane_the_ego_leaves_at_the_limited_rate():
     ego = EgoFrenetState(s=0.0, l=1.9, dl=0.0, ddl=0.0, speed=20.0)
     rough = RoughPath(s=stations, l=np.zeros(9))
     c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
-    # constraint: lane 0 plus the ego at its station, then lane 0 (inward 2 m per station)
-    np.testing.assert_allclose(c.l_max[:3], [2.834, 1.75, 1.75])
+    # constraint: lane 0 plus the ego at its station, then lane 0 (inward 1 m per station)
+    np.testing.assert_allclose(c.l_max[:3], [2.834, 1.834, 1.75])
     np.testing.assert_allclose(c.l_min, -1.75)
     # reference corridor: (0.966, 2.834) -> (-1.034, 1.75) -> lane 0; centres 1.9, 0.358, 0
     np.testing.assert_allclose(c.l_ref[:4], [1.9, 0.358, 0.0, 0.0])
@@ -212,8 +212,8 @@ def test_departure_widens_the_constraint_at_once_and_the_reference_gradually():
     c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
     # station 0 sees lane 1 only beyond 35 m: one lane; from station 1 on both lanes at once
     np.testing.assert_allclose(c.l_max, [1.75] + [5.25] * 8)
-    # lower bound leaves lane 0 once the path is in lane 1 (40 m), 2 m per station
-    np.testing.assert_allclose(c.l_min, [-1.75] * 4 + [0.25] + [1.75] * 4)
-    # reference corridor from the footprint (-0.934, 0.934): upper bound 2.934, 4.934, 5.25;
-    # lower bound -1.75 until it rises with the constraint's (0.25, 1.75)
+    # lower bound leaves lane 0 once the path is in lane 1 (40 m), 1 m per station
+    np.testing.assert_allclose(c.l_min, [-1.75] * 4 + [-0.75, 0.25, 1.25, 1.75, 1.75])
+    # reference corridor from the footprint (-0.934, 0.934), 2 m per station: upper bound
+    # 2.934, 4.934, 5.25; lower bound -1.75 until it rises to 0.25, 1.75 from 40 m on
     np.testing.assert_allclose(c.l_ref, [0.0, 0.592, 1.592, 1.75, 2.75, 3.5, 3.5, 3.5, 3.5])

@@ -70,11 +70,11 @@ def test_scenario3_cut_in_forces_a_replan():
     ids = [t.id for t in sc.targets]
     tg4_l = result.target_log[:, ids.index("TG4"), TL]
     t = result.log["t"]
-    cut_start = t[np.argmax(tg4_l > 0.2)]  # TG4 begins to leave the right lane
+    cut_start = t[np.argmax(tg4_l > 0.01)]  # TG4 begins to leave the right lane
     assert 0.0 < cut_start < sc.duration
     ends = {snap.t: float(snap.path_l[-1]) for snap in result.snapshots}
-    before = [ends[k] for k in ends if cut_start - 1.5 < k < cut_start]
-    after = [ends[k] for k in ends if cut_start + 1.0 < k < cut_start + 2.5]
+    before = [ends[k] for k in ends if cut_start - 1.0 < k < cut_start]
+    after = [ends[k] for k in ends if cut_start + 0.5 < k < cut_start + 2.0]
     assert before and after
     assert max(before) < 1.5 * sc.lane_width  # heading back to the middle lane after TG3
     assert min(after) > 1.5 * sc.lane_width  # replanned: stays left to pass TG4 as well

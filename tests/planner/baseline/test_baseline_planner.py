@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from planner.baseline import BaselineConfig, BaselinePlanner
-from planner.baseline.config import DpPathConfig, EgoGeometry, StitchingConfig
+from planner.baseline.config import DpPathConfig, EgoGeometry
+from planner.config import StitchConfig
 from planner.obstacles import box_along_path
 from planner.records import (
     EgoFrenetState,
@@ -109,7 +110,7 @@ def _infeasible_config():
     # stitching, which would start from the previous plan's feasible state instead)
     return BaselineConfig(
         ego=replace(EgoGeometry(), max_steering_wheel_rate=0.01),
-        stitching=StitchingConfig(enabled=False),
+        stitching=StitchConfig(enabled=False),
     )
 
 
@@ -155,7 +156,7 @@ def test_bad_input_and_bad_config_are_named():
         replace(DpPathConfig(), step_length_min=-1.0)
 
 
-def test_stitching_starts_from_the_previous_plan_within_half_a_metre():
+def test_stitching_starts_from_the_previous_plan_when_the_ego_is_close_to_it():
     lanes = LaneLayout.uniform(2, 3.5, 0)
     target = _target(40.0)
     first = BaselinePlanner().plan(PlanningInput(ego=_ego(), obstacles=(target,), lanes=lanes))
@@ -165,13 +166,16 @@ def test_stitching_starts_from_the_previous_plan_within_half_a_metre():
     moved = ObstacleTrack(
         "tg", target.s + TARGET_SPEED * s / EGO_SPEED, 0.0, 4.9, 1.9, TARGET_SPEED
     )
-    for offset, stitched in ((0.3, True), (0.6, False)):
-        ego = EgoFrenetState(s=s, l=on_path[0] + offset, dl=0.0, ddl=0.0, speed=EGO_SPEED)
+    # within 0.3 m and 0.03 in l' of the plan: stitched; 0.4 m off: from the measured state
+    for offset, stitched in ((0.2, True), (0.4, False)):
+        ego = EgoFrenetState(
+            s=s, l=on_path[0] + offset, dl=on_path[1], ddl=0.0, speed=EGO_SPEED
+        )
         plan = BaselinePlanner().plan(
             PlanningInput(ego=ego, obstacles=(moved,), lanes=lanes, previous=first)
         )
         start = (plan.path.l[0], plan.path.dl[0], plan.path.ddl[0])
-        expected = on_path if stitched else (ego.l, 0.0, 0.0)
+        expected = on_path if stitched else (ego.l, ego.dl, 0.0)
         np.testing.assert_allclose(start, expected, atol=1e-9)
         assert ("previous plan" in plan.message) == stitched
 
