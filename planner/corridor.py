@@ -44,6 +44,8 @@ time at each station.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planner.config import SafetyConfig
@@ -101,14 +103,15 @@ def rate_limited_bounds(
     With ``start`` ordered and ``l_min < l_max`` the bounds never cross: both move at the same
     rate, and a bound that has reached its target is on the right side of the other's.
     """
-    lo, hi = np.empty_like(l_min), np.empty_like(l_max)
-    lo[0], hi[0] = start
-    steps = slope * np.diff(stations)
-    for j, step in enumerate(steps, start=1):
-        out = step if limit_outward else np.inf
-        lo[j] = min(max(l_min[j], lo[j - 1] - out), lo[j - 1] + step)
-        hi[j] = min(max(l_max[j], hi[j - 1] - step), hi[j - 1] + out)
-    return lo, hi
+    # a scalar recurrence over a few dozen stations: plain floats are several times faster
+    # than indexing NumPy arrays element by element
+    target_lo, target_hi = l_min.tolist(), l_max.tolist()
+    lo, hi = [float(start[0])], [float(start[1])]
+    for j, step in enumerate((slope * np.diff(stations)).tolist(), start=1):
+        out = step if limit_outward else math.inf
+        lo.append(min(max(target_lo[j], lo[-1] - out), lo[-1] + step))
+        hi.append(min(max(target_hi[j], hi[-1] - step), hi[-1] + out))
+    return np.array(lo), np.array(hi)
 
 
 def anticipated_bounds(
@@ -118,12 +121,12 @@ def anticipated_bounds(
     at most ``slope`` metres per metre: ``l_min[j] >= l_min[j+1] - slope Δs`` and
     ``l_max[j] <= l_max[j+1] + slope Δs``. An obstacle cut or a closing lane then shows in
     the reference before the station where it begins, not only after it."""
-    lo, hi = l_min.copy(), l_max.copy()
-    steps = slope * np.diff(stations)
+    lo, hi = l_min.tolist(), l_max.tolist()
+    steps = (slope * np.diff(stations)).tolist()
     for j in range(len(steps) - 1, -1, -1):
         lo[j] = max(lo[j], lo[j + 1] - steps[j])
         hi[j] = min(hi[j], hi[j + 1] + steps[j])
-    return lo, hi
+    return np.array(lo), np.array(hi)
 
 
 def pass_left(path_l: FloatArray, covered: np.ndarray, obstacle_l: FloatArray) -> bool:

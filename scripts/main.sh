@@ -4,4 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/testbench compare scenario1 scenario2 scenario3 --out runs/paper "$@"
+.venv/bin/testbench compare scenario1 scenario2 scenario3 --controller pure-pursuit --out runs/paper "$@"
