@@ -45,8 +45,8 @@ def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, flo
 
 def _cosim(name: str, vehicle_kind: str) -> dict[str, Any]:
     sc = scenarios.load(name)
-    planner, _ = make_planner("proposed", sc)
     vehicle = make_vehicle(vehicle_kind)
+    planner, _ = make_planner("proposed", sc, vehicle.geometry)
     try:
         result = CoSimulation(sc, planner, vehicle, "stanley").run()
         rate = steps_per_second(vehicle, THROUGHPUT_SECONDS, 1.0 / sc.rates.controller_hz)

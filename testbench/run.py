@@ -29,7 +29,7 @@ from testbench.runfolder import (
     write_plans,
 )
 from testbench.scenario import Scenario
-from vehicle.interface import Vehicle
+from vehicle.interface import Vehicle, VehicleGeometry
 
 _VERSIONED = ("frenet-mpc-testbench", "numpy", "scipy", "osqp", "daqp", "fmpy")
 
@@ -55,12 +55,15 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def make_planner(kind: str, scenario: Scenario) -> tuple[Planner, Any]:
-    """The planner ``kind`` configured with the scenario's overrides, and its config."""
+def make_planner(
+    kind: str, scenario: Scenario, geometry: VehicleGeometry | None = None
+) -> tuple[Planner, Any]:
+    """The planner ``kind`` fitted to the vehicle's ``geometry`` (when given) and then
+    configured with the scenario's overrides, and its config."""
     if kind not in PLANNERS:
         raise ValueError(f"planner {kind!r} is unknown; expected one of {', '.join(PLANNERS)}")
     entry = PLANNERS[kind]
-    config = scenario.planner_config(kind, entry.default_config())
+    config = scenario.planner_config(kind, entry.default_config(geometry))
     return entry.make(config), config
 
 
@@ -85,7 +88,7 @@ def execute(
     progress: Progress | None = None,
 ) -> RunOutcome:
     """Simulate and write the run folder ``out_dir`` (created if needed)."""
-    planner, planner_config = make_planner(planner_kind, scenario)
+    planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
     metrics = run_metrics.compute(result)
     out_dir.mkdir(parents=True, exist_ok=True)

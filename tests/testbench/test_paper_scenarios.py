@@ -23,8 +23,8 @@ TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
 
 def _simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str):
     sc = scenarios.load(name)
-    planner, _ = make_planner(planner_kind, sc)
     vehicle = make_vehicle(vehicle_kind)
+    planner, _ = make_planner(planner_kind, sc, vehicle.geometry)
     try:
         return sc, CoSimulation(sc, planner, vehicle, controller).run()
     finally:
