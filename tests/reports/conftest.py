@@ -20,13 +20,14 @@ class BuiltReport:
 
 @pytest.fixture(scope="session")
 def run_dirs(tmp_path_factory) -> list[Path]:
-    """scenario1 with both planners (with plan times), scenario3 proposed only (without)."""
+    """scenario1 with both planners (with plan times), scenario3 proposed only (without plan
+    times, stopped)."""
     root = tmp_path_factory.mktemp("runs")
     return [
         write_synthetic_run(root / "s1_proposed", "scenario1", "proposed"),
         write_synthetic_run(root / "s1_baseline", "scenario1", "baseline"),
         write_synthetic_run(root / "s3_proposed", "scenarios/scenario3.toml", "proposed",
-                            plan_times=False),
+                            plan_times=False, status="stopped"),
     ]
 
 

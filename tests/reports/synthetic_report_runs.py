@@ -72,8 +72,35 @@ def _snapshot(t, planner, start, duration):
     )
 
 
+def _config(planner: str, duration: float, plan_period: float) -> dict:
+    """The parts of the resolved configuration the report's summary page shows."""
+    if planner == "proposed":
+        planner_config = {
+            "mpc": {"horizon": 20, "solver": "daqp", "w_l": 3.0, "w_dl": 1500.0, "w_ddl": 200.0,
+                    "w_end": 15.0, "w_u": 20.0, "u_max": 0.05, "delta_dl_max": 0.2,
+                    "delta_ddl_max": 3.5},
+            "safety": {"lateral_margin": 1.0, "longitudinal_min": 2.0, "time_gap": 0.5},
+        }
+    else:
+        planner_config = {"qp": {"ds": 0.5, "l_weight": 1.0, "dl_weight": 20.0,
+                                 "ddl_weight": 1000.0, "dddl_weight": 50000.0,
+                                 "end_l_weight": 1000.0}}
+    return {
+        "scenario": {
+            "duration": duration, "ego": {"set_speed": SPEED, "start_speed": SPEED},
+            "rates": {"planner_hz": 1.0 / plan_period, "controller_hz": 100.0,
+                      "vehicle_hz": 1000.0},
+            "targets": [{"id": "TG1", "s0": TARGET_S0, "speed": TARGET_SPEED}],
+        },
+        "planner": planner_config,
+        "controller": {"steering_ratio": STEERING_RATIO},
+        "vehicle": {"name": "twotrack"},
+    }
+
+
 def write_synthetic_run(run_dir: Path, scenario: str, planner: str, *, duration: float = 6.0,
-                        plan_period: float = 0.5, plan_times: bool = True) -> Path:
+                        plan_period: float = 0.5, plan_times: bool = True,
+                        status: str = "completed") -> Path:
     """Write a complete run folder to ``run_dir`` and return it."""
     run_dir.mkdir(parents=True, exist_ok=True)
     start, change = (1.5, 4.0) if planner == "proposed" else (1.0, 2.5)
@@ -117,8 +144,8 @@ def write_synthetic_run(run_dir: Path, scenario: str, planner: str, *, duration:
     }
     write_json(run_dir / RUN_JSON, {
         "scenario": scenario, "planner": planner, "vehicle": "twotrack", "controller": "stanley",
-        "status": "completed", "message": "", "metrics": metrics,
-        "config": {"planner": {"rate_hz": 1.0 / plan_period}, "duration_s": duration},
+        "status": status, "message": f"simulated {duration:g} s", "metrics": metrics,
+        "config": _config(planner, duration, plan_period),
         "versions": {"numpy": np.__version__, "frenet-mpc-testbench": "0.1.0"},
     })
     return run_dir
