@@ -23,11 +23,14 @@ from reports.timeseries_plots import NamedFigure, scenario_figures
 PDF_NAME = "report.pdf"
 
 
-def _group_figures(group: ScenarioGroup) -> tuple[list[NamedFigure], list[str]]:
+def _group_figures(
+    group: ScenarioGroup, instants: list[float] | None
+) -> tuple[list[NamedFigure], list[str]]:
     figures, notes = scenario_figures(group)
     for run in group.runs:
         if run.data.plans:
-            figures.append(NamedFigure(f"snapshot_{safe_name(run.planner)}", snapshot_figure(run)))
+            snapshot = snapshot_figure(run, instants)
+            figures.append(NamedFigure(f"snapshot_{safe_name(run.planner)}", snapshot))
         else:
             notes.append(f"{run.data.path}: plans.npz holds no cycle; snapshot figure skipped")
     return figures, notes
@@ -45,21 +48,31 @@ def _folders(groups: list[ScenarioGroup], out_dir: Path) -> list[Path]:
     return folders
 
 
-def build_report(run_dirs: list[Path], out_dir: Path, *, animation_frames: int = 100) -> Path:
+def build_report(
+    run_dirs: list[Path],
+    out_dir: Path,
+    *,
+    animation_frames: int = 100,
+    snapshot_times: list[float] | None = None,
+) -> Path:
     """Build all figures, tables and the PDF from ``run_dirs`` into ``out_dir``.
 
     Runs are grouped by scenario, both planners overlaid in each figure. ``animation_frames``
-    caps the frames of each run's animation (0: no animation). Returns the PDF path.
+    caps the frames of each run's animation (0: no animation). ``snapshot_times`` [s] are the
+    instants of the Fig.-2 snapshots (the planning cycles nearest to them); None picks them
+    around the lane changes (:func:`reports.snapshot.default_instants`). Returns the PDF path.
     Raises :class:`~testbench.runfolder.RunFolderError` naming a missing or malformed file and
     ValueError when no run is given or two runs share scenario and planner.
     """
     if not run_dirs:
         raise ValueError("no run folders given; expected at least one")
+    if snapshot_times is not None and not snapshot_times:
+        raise ValueError("snapshot_times is empty; expected at least one instant or None")
     groups = group_by_scenario([load_report_run(Path(d)) for d in run_dirs])
     out_dir = Path(out_dir)
     pdf_figures, notes = [], []
     for group, folder in zip(groups, _folders(groups, out_dir), strict=True):
-        figures, group_notes = _group_figures(group)
+        figures, group_notes = _group_figures(group, snapshot_times)
         notes += group_notes
         for named in figures:
             save_png(named.figure, folder / f"{named.name}.png")

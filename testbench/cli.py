@@ -104,14 +104,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
                               run_dir)
             failed = failed or status != "completed"
             run_dirs.append(run_dir)
-    _build_report(run_dirs, out / "report")
+    _build_report(run_dirs, out / "report", args.snapshot_times)
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
 
-def _build_report(run_dirs: list[Path], out_dir: Path) -> None:
+def _build_report(run_dirs: list[Path], out_dir: Path, snapshot_times: list[float] | None
+                  ) -> None:
     from reports.build import build_report  # matplotlib is loaded only for reports
 
-    pdf = build_report(run_dirs, out_dir)
+    pdf = build_report(run_dirs, out_dir, snapshot_times=snapshot_times)
     sys.stderr.write(f"report written to {pdf}\n")
 
 
@@ -121,7 +122,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     for run_dir in run_dirs:
         if not run_dir.is_dir():
             raise UsageError(f"{run_dir}: not a directory; expected a run folder")
-    _build_report(run_dirs, Path(args.out))
+    _build_report(run_dirs, Path(args.out), args.snapshot_times)
     return EXIT_OK
 
 
@@ -166,6 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
         p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
 
+    def snapshot_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--snapshot-times", type=float, nargs="+", default=None, metavar="T",
+                       help="instants [s] of the Fig. 2 planning snapshots (default: around "
+                            "the lane changes)")
+
     run = sub.add_parser("run", help="run one scenario")
     run.add_argument("scenario", help="shipped name or path to a TOML file")
     run.add_argument("--planner", default="proposed", choices=list(PLANNERS))
@@ -178,11 +184,13 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("scenarios", nargs="+")
     compare.add_argument("--out", default="runs/compare")
     vehicle_options(compare)
+    snapshot_option(compare)
     compare.set_defaults(func=cmd_compare)
 
     report = sub.add_parser("report", help="PNG figures + PDF from run folders")
     report.add_argument("run_dirs", nargs="+")
     report.add_argument("--out", default="runs/report")
+    snapshot_option(report)
     report.set_defaults(func=cmd_report)
 
     bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
