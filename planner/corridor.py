@@ -44,8 +44,6 @@ time at each station.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from planner.config import SafetyConfig
@@ -103,14 +101,26 @@ def rate_limited_bounds(
     With ``start`` ordered and ``l_min < l_max`` the bounds never cross: both move at the same
     rate, and a bound that has reached its target is on the right side of the other's.
     """
-    # a scalar recurrence over a few dozen stations: plain floats are several times faster
-    # than indexing NumPy arrays element by element
+    reach = slope * (stations - stations[0])  # how far a bound may have moved since station 0
+    if not limit_outward:
+        # lo[j] = min(target[j], lo[j-1] + step) unrolls to min_i<=j (target[i] - reach[i])
+        # + reach[j] (the start standing in for the target at station 0); hi likewise
+        lo_from = l_min - reach
+        hi_from = l_max + reach
+        lo_from[0], hi_from[0] = start
+        return (np.minimum.accumulate(lo_from) + reach,
+                np.maximum.accumulate(hi_from) - reach)
+    # both ways limited: a scalar recurrence over a few dozen stations on plain floats
+    steps = np.diff(reach).tolist()
     target_lo, target_hi = l_min.tolist(), l_max.tolist()
     lo, hi = [float(start[0])], [float(start[1])]
-    for j, step in enumerate((slope * np.diff(stations)).tolist(), start=1):
-        out = step if limit_outward else math.inf
-        lo.append(min(max(target_lo[j], lo[-1] - out), lo[-1] + step))
-        hi.append(min(max(target_hi[j], hi[-1] - step), hi[-1] + out))
+    for j, step in enumerate(steps, start=1):
+        a, b = lo[-1] - step, lo[-1] + step
+        v = target_lo[j]
+        lo.append(a if v < a else b if v > b else v)
+        a, b = hi[-1] - step, hi[-1] + step
+        v = target_hi[j]
+        hi.append(a if v < a else b if v > b else v)
     return np.array(lo), np.array(hi)
 
 
@@ -121,12 +131,11 @@ def anticipated_bounds(
     at most ``slope`` metres per metre: ``l_min[j] >= l_min[j+1] - slope Δs`` and
     ``l_max[j] <= l_max[j+1] + slope Δs``. An obstacle cut or a closing lane then shows in
     the reference before the station where it begins, not only after it."""
-    lo, hi = l_min.tolist(), l_max.tolist()
-    steps = (slope * np.diff(stations)).tolist()
-    for j in range(len(steps) - 1, -1, -1):
-        lo[j] = max(lo[j], lo[j + 1] - steps[j])
-        hi[j] = min(hi[j], hi[j + 1] + steps[j])
-    return np.array(lo), np.array(hi)
+    # unrolled: l_min[j] becomes max over i >= j of (l_min[i] - reach[i]) + reach[j]
+    reach = slope * (stations - stations[0])
+    lo = np.maximum.accumulate((l_min - reach)[::-1])[::-1] + reach
+    hi = np.minimum.accumulate((l_max + reach)[::-1])[::-1] - reach
+    return lo, hi
 
 
 def pass_left(path_l: FloatArray, covered: np.ndarray, obstacle_l: FloatArray) -> bool:

@@ -5,7 +5,7 @@ import pytest
 import scipy.linalg
 
 from planner.config import CorridorConfig, EgoGeometry, MpcConfig, SafetyConfig
-from planner.corridor import build_corridor, rate_limited_bounds
+from planner.corridor import anticipated_bounds, build_corridor, rate_limited_bounds
 from planner.mpc import (
     a_sub,
     b_sub,
@@ -179,6 +179,16 @@ def test_rate_limited_bounds_by_hand():
     lo, hi = rate_limited_bounds(st, target_lo, target_hi, (0.0, 1.0), 0.1, True)
     np.testing.assert_allclose(hi, [1.0, 1.75, 1.75, 2.75, 1.75])
     np.testing.assert_allclose(lo, [0.0, -1.0, 0.0, 1.0, 0.0])
+
+
+def test_anticipated_bounds_by_hand():
+    # a cut lifting l_min to 2 m at 40-50 m and a lane closing (l_max 1.75) at 30 m: read
+    # backwards each inward step is reached at 1 m per 10 m station
+    st = 10.0 * np.arange(9)
+    lo, hi = anticipated_bounds(st, np.array([-1.75] * 4 + [2.0] * 2 + [-1.75] * 3),
+                                np.array([5.25] * 3 + [1.75] + [5.25] * 5), 0.1)
+    np.testing.assert_allclose(lo, [-1.75, -1.0, 0.0, 1.0, 2.0, 2.0, -1.75, -1.75, -1.75])
+    np.testing.assert_allclose(hi, [4.75, 3.75, 2.75, 1.75] + [5.25] * 5)
 
 
 LANES2 = LaneLayout.uniform(2, 3.5, 0)
