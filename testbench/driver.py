@@ -24,13 +24,12 @@ def wrap_angle(angle: float) -> float:
 @dataclass(frozen=True)
 class PathPoint:
     """The foot of a point on a :class:`TrackedPath`: index of the polyline segment, signed
-    lateral error (positive when the point is left of the path), heading, curvature and
-    distance along the path."""
+    lateral error (positive when the point is left of the path), heading and distance along
+    the path (curvature is read over a preview with :meth:`TrackedPath.mean_curvature`)."""
 
     index: int
     error: float
     heading: float
-    curvature: float
     along: float
 
 
@@ -73,11 +72,10 @@ class TrackedPath:
         fy = self.y[i] + t * (self.y[i + 1] - self.y[i])
         tc = min(max(t, 0.0), 1.0)
         heading = self.heading[i] + tc * wrap_angle(self.heading[i + 1] - self.heading[i])
-        curvature = self.curvature[i] + tc * (self.curvature[i + 1] - self.curvature[i])
         seg_heading = math.atan2(self.y[i + 1] - self.y[i], self.x[i + 1] - self.x[i])
         error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
         along = self.along[i] + t * (self.along[i + 1] - self.along[i])
-        return PathPoint(i, error, heading, curvature, along)
+        return PathPoint(i, error, heading, along)
 
     def mean_curvature(self, start: int, along: float, length: float) -> float:
         """Mean curvature over ``[along, along + length]``, summed from segment ``start`` on
