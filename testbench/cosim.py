@@ -28,17 +28,17 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from planner.interface import Planner
 from planner.obstacles import obstacle_rows
 from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
-from testbench.road import Road, frenet_derivatives
+from testbench.road import frenet_derivatives
 from testbench.runfolder import PlanSnapshot
 from testbench.scenario import Scenario
 from testbench.speed_control import Leader, SpeedController
+from testbench.tracked_path import tracked_path
 from testbench.traffic import Traffic
 from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutputs
 
@@ -47,7 +47,6 @@ LOG_COLUMNS: tuple[str, ...] = (
     "road_wheel_angle", "s", "l", "accel_pedal", "brake_pedal", "tracking_error", "gap_mode",
 )
 TARGET_LOG_FIELDS: tuple[str, ...] = ("x", "y", "yaw", "s", "l")
-PATH_EXTENSION = 60.0  # [m] the refined path is continued at its end offset this far
 
 Progress = Callable[[float, float], None]  # (simulated time, duration)
 
@@ -77,26 +76,6 @@ class SimResult:
     min_gap: float
     sim_time: float
     wall_time: float
-
-
-def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
-    """The plan's refined path, densified and extended, in the world frame."""
-    p = plan.path
-    s0, s1 = float(p.s[0]), float(p.s[-1])
-    n = max(2, math.ceil((s1 - s0) / resolution) + 1)
-    s = np.linspace(s0, s1, n)
-    if len(p.s) >= 2:
-        spline = CubicHermiteSpline(p.s, p.l, p.dl)
-        l, dl = spline(s), spline(s, 1)
-        ddl = np.interp(s, p.s, p.ddl)
-    else:
-        l, dl, ddl = np.full(n, p.l[0]), np.zeros(n), np.zeros(n)
-    ext = s1 + np.arange(1, math.ceil(PATH_EXTENSION / resolution) + 1) * resolution
-    s = np.concatenate([s, ext])
-    l = np.concatenate([l, np.full(ext.size, l[-1])])
-    dl = np.concatenate([dl, np.zeros(ext.size)])
-    ddl = np.concatenate([ddl, np.zeros(ext.size)])
-    return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
 
 
 def _leader(plan: Plan, traffic: Traffic, ego_s: float, ego_speed: float, ego_front: float,
@@ -185,7 +164,7 @@ class CoSimulation:
                 if k % plan_every == 0:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
-                    tracked = _resampled_path(road, plan, self.config.path_resolution)
+                    tracked = tracked_path(road, plan.path, self.config.path_resolution)
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None

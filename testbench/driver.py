@@ -2,8 +2,9 @@
 
 Both take the vehicle pose and speed and return the steering-wheel angle: the road-wheel
 angle they compute times the steering ratio (``ControllerConfig.steering_ratio``), clipped
-to ``max_steering_wheel_angle``. The path is a :class:`TrackedPath`, a dense polyline with
-heading and curvature per point (the planner's refined path converted through the road).
+to ``max_steering_wheel_angle``. The path is a :class:`testbench.tracked_path.TrackedPath`,
+a dense polyline with heading and curvature per point (the planner's refined path converted
+through the road by :func:`testbench.tracked_path.tracked_path`).
 """
 
 from __future__ import annotations
@@ -13,97 +14,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from testbench.controller_config import ControllerConfig
-from testbench.road import CartesianPath
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped to (-pi, pi]."""
-    return math.atan2(math.sin(angle), math.cos(angle))
-
-
-@dataclass(frozen=True)
-class PathPoint:
-    """The foot of a point on a :class:`TrackedPath`: index of the polyline segment, signed
-    lateral error (positive when the point is left of the path), heading and distance along
-    the path (curvature is read over a preview with :meth:`TrackedPath.mean_curvature`)."""
-
-    index: int
-    error: float
-    heading: float
-    along: float
-
-
-class TrackedPath:
-    """A polyline with heading and curvature, projected onto with a moving hint."""
-
-    def __init__(self, path: CartesianPath) -> None:
-        if len(path.x) < 2:
-            raise ValueError(f"TrackedPath needs at least 2 points, got {len(path.x)}")
-        self.x = path.x.tolist()
-        self.y = path.y.tolist()
-        self.heading = path.heading.tolist()
-        self.curvature = path.curvature.tolist()
-        along = [0.0]
-        for i in range(1, len(self.x)):
-            along.append(along[-1] + math.hypot(self.x[i] - self.x[i - 1],
-                                                self.y[i] - self.y[i - 1]))
-        self.along = along
-        self._hint = 0
-
-    def _segment_param(self, i: int, px: float, py: float) -> float:
-        """Parameter of the foot of (px, py) on segment i (unclamped, 0..1 inside)."""
-        dx, dy = self.x[i + 1] - self.x[i], self.y[i + 1] - self.y[i]
-        return ((px - self.x[i]) * dx + (py - self.y[i]) * dy) / (dx * dx + dy * dy)
-
-    def locate(self, px: float, py: float) -> PathPoint:
-        """Foot of (px, py), searching forward / backward from the previous foot."""
-        last = len(self.x) - 2
-        i = min(self._hint, last)
-        t = self._segment_param(i, px, py)
-        while t > 1.0 and i < last:
-            i += 1
-            t = self._segment_param(i, px, py)
-        while t < 0.0 and i > 0:
-            i -= 1
-            t = self._segment_param(i, px, py)
-        self._hint = i
-        # beyond either end the path continues as its end tangent
-        fx = self.x[i] + t * (self.x[i + 1] - self.x[i])
-        fy = self.y[i] + t * (self.y[i + 1] - self.y[i])
-        tc = min(max(t, 0.0), 1.0)
-        heading = self.heading[i] + tc * wrap_angle(self.heading[i + 1] - self.heading[i])
-        seg_heading = math.atan2(self.y[i + 1] - self.y[i], self.x[i + 1] - self.x[i])
-        error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
-        along = self.along[i] + t * (self.along[i + 1] - self.along[i])
-        return PathPoint(i, error, heading, along)
-
-    def mean_curvature(self, start: int, along: float, length: float) -> float:
-        """Mean curvature over ``[along, along + length]``, summed from segment ``start`` on
-        (point samples weighted by their spacing; the end curvature held past the end)."""
-        total, covered = 0.0, 0.0
-        end = along + length
-        last = len(self.x) - 1
-        i = start
-        while i < last and covered < length:
-            lo, hi = max(self.along[i], along), min(self.along[i + 1], end)
-            if hi > lo:
-                total += 0.5 * (self.curvature[i] + self.curvature[i + 1]) * (hi - lo)
-                covered += hi - lo
-            i += 1
-        total += self.curvature[last] * (length - covered)
-        return total / length
-
-    def point_at(self, along: float) -> tuple[float, float]:
-        """Point at distance ``along`` from the start (end tangent extrapolated)."""
-        i = self._hint
-        last = len(self.x) - 2
-        while i < last and self.along[i + 1] < along:
-            i += 1
-        while i > 0 and self.along[i] > along:
-            i -= 1
-        t = (along - self.along[i]) / (self.along[i + 1] - self.along[i])
-        return (self.x[i] + t * (self.x[i + 1] - self.x[i]),
-                self.y[i] + t * (self.y[i + 1] - self.y[i]))
+from testbench.tracked_path import TrackedPath, wrap_angle
 
 
 @dataclass(frozen=True)

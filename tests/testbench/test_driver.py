@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from testbench.controller_config import ControllerConfig
-from testbench.driver import DriverGeometry, TrackedPath, make_controller
+from testbench.driver import DriverGeometry, make_controller
 from testbench.road import Road, Segment
 from testbench.speed_control import Leader, SpeedController, idm_acceleration
+from testbench.tracked_path import TrackedPath
 
 GEO = DriverGeometry(wheelbase=2.9, cg_to_front_axle=1.3)
 CONFIG = ControllerConfig()

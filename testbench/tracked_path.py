@@ -1,0 +1,190 @@
+"""The path the lateral driver follows: the planner's refined path as a dense world polyline.
+
+:func:`tracked_path` turns a :class:`planner.records.RefinedPath` into a
+:class:`TrackedPath` once per planning cycle: l(s) and l'(s) are resampled at a fixed
+spacing with the cubic Hermite interpolant of (s, l, l') (the same polynomial as
+``scipy.interpolate.CubicHermiteSpline``, evaluated here in closed form because building a
+spline object per cycle cost more than the resampling itself), l'' linearly, the path is
+continued :data:`PATH_EXTENSION` metres at its end offset and converted to x, y, heading and
+curvature through the road.
+
+:class:`TrackedPath` is then queried every controller step: :meth:`TrackedPath.locate` (the
+foot of a point, from a moving hint), :meth:`TrackedPath.point_at` and
+:meth:`TrackedPath.mean_curvature`. The mean curvature over a preview is read from the
+cumulative integral of the polyline's piecewise-constant curvature, so a query costs two
+binary searches whatever the preview length.
+"""
+
+from __future__ import annotations
+
+import bisect
+import functools
+import itertools
+import math
+import operator
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.records import FloatArray, RefinedPath
+from testbench.road import CartesianPath, Road
+
+PATH_EXTENSION = 60.0  # [m] the refined path is continued at its end offset this far
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """The foot of a point on a :class:`TrackedPath`: index of the polyline segment, signed
+    lateral error (positive when the point is left of the path), heading and distance along
+    the path (curvature is read over a preview with :meth:`TrackedPath.mean_curvature`)."""
+
+    index: int
+    error: float
+    heading: float
+    along: float
+
+
+class TrackedPath:
+    """A polyline with heading and curvature, projected onto with a moving hint.
+
+    Between two points the curvature counts as the mean of its two end values (trapezoid
+    rule); beyond the last point the path continues with the last point's curvature.
+    """
+
+    def __init__(self, path: CartesianPath) -> None:
+        if len(path.x) < 2:
+            raise ValueError(f"TrackedPath needs at least 2 points, got {len(path.x)}")
+        x, y = np.asarray(path.x, dtype=float), np.asarray(path.y, dtype=float)
+        curvature = np.asarray(path.curvature, dtype=float)
+        self.x = x.tolist()
+        self.y = y.tolist()
+        self.heading = np.asarray(path.heading, dtype=float).tolist()
+        self.curvature = curvature.tolist()
+        # math.hypot and a running sum, as a point-by-point loop would compute them
+        hops = map(math.hypot, np.diff(x).tolist(), np.diff(y).tolist())
+        self.along = list(itertools.accumulate(hops, initial=0.0))
+        along = np.array(self.along)
+        seg_curvature = 0.5 * (curvature[:-1] + curvature[1:])
+        self._seg_curvature = seg_curvature.tolist()
+        self._seg_length = np.diff(along).tolist()
+        self._seg_turn = (seg_curvature * np.diff(along)).tolist()
+        self._hint = 0
+
+    def _segment_param(self, i: int, px: float, py: float) -> float:
+        """Parameter of the foot of (px, py) on segment i (unclamped, 0..1 inside)."""
+        dx, dy = self.x[i + 1] - self.x[i], self.y[i + 1] - self.y[i]
+        return ((px - self.x[i]) * dx + (py - self.y[i]) * dy) / (dx * dx + dy * dy)
+
+    def locate(self, px: float, py: float) -> PathPoint:
+        """Foot of (px, py), searching forward / backward from the previous foot."""
+        last = len(self.x) - 2
+        i = min(self._hint, last)
+        t = self._segment_param(i, px, py)
+        while t > 1.0 and i < last:
+            i += 1
+            t = self._segment_param(i, px, py)
+        while t < 0.0 and i > 0:
+            i -= 1
+            t = self._segment_param(i, px, py)
+        self._hint = i
+        # beyond either end the path continues as its end tangent
+        fx = self.x[i] + t * (self.x[i + 1] - self.x[i])
+        fy = self.y[i] + t * (self.y[i + 1] - self.y[i])
+        tc = min(max(t, 0.0), 1.0)
+        heading = self.heading[i] + tc * wrap_angle(self.heading[i + 1] - self.heading[i])
+        seg_heading = math.atan2(self.y[i + 1] - self.y[i], self.x[i + 1] - self.x[i])
+        error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
+        along = self.along[i] + t * (self.along[i + 1] - self.along[i])
+        return PathPoint(i, error, heading, along)
+
+    def mean_curvature(self, start: int, along: float, length: float) -> float:
+        """Mean curvature over ``[along, along + length]``, counted from segment ``start`` on
+        (the end curvature held past the end).
+
+        The segments' shares are added one by one in path order, so the result is the same
+        to the last bit as a plain loop over every segment (closed-loop runs amplify
+        last-bit differences into visibly different metrics); the segments wholly inside
+        the window are summed by ``functools.reduce`` over precomputed shares.
+        """
+        a, end = self.along, along + length
+        last = len(a) - 2  # the last segment
+        first = bisect.bisect_right(a, along, start + 1) - 1  # first segment ending past along
+        final = min(bisect.bisect_left(a, end) - 1, last)  # last segment starting before end
+        total = covered = 0.0
+        if first > last or final < first:  # the window lies beyond the path's end
+            return (total + self.curvature[-1] * length) / length
+        lo, hi = max(a[first], along), min(a[first + 1], end)
+        if hi > lo:
+            total += self._seg_curvature[first] * (hi - lo)
+            covered += hi - lo
+        if final > first:
+            total = functools.reduce(operator.add, self._seg_turn[first + 1:final], total)
+            covered = functools.reduce(operator.add, self._seg_length[first + 1:final], covered)
+            # a plain loop stops once the window is covered (rounding can do that just
+            # before the last segment's sliver)
+            hi = min(a[final + 1], end)
+            if covered < length and hi > a[final]:
+                total += self._seg_curvature[final] * (hi - a[final])
+                covered += hi - a[final]
+        return (total + self.curvature[-1] * (length - covered)) / length
+
+    def point_at(self, along: float) -> tuple[float, float]:
+        """Point at distance ``along`` from the start (end tangent extrapolated)."""
+        a, i = self.along, self._hint
+        # the segment a walk from the last foot reaches: forward while the next segment
+        # starts before ``along``, else back to the last segment starting at or before it
+        if a[i] <= along:
+            i = min(bisect.bisect_left(a, along, i + 1) - 1, len(a) - 2)
+        else:
+            i = max(bisect.bisect_right(a, along, 0, i) - 1, 0)
+        t = (along - a[i]) / (a[i + 1] - a[i])
+        return (self.x[i] + t * (self.x[i + 1] - self.x[i]),
+                self.y[i] + t * (self.y[i + 1] - self.y[i]))
+
+
+def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArray
+                     ) -> tuple[FloatArray, FloatArray]:
+    """l and l' at stations ``at`` of the piecewise cubic through (s, l) with slopes ``dl``.
+
+    The coefficients and the power-series evaluation are those of
+    ``scipy.interpolate.CubicHermiteSpline(s, l, dl)`` (outside ``s`` the end cubics
+    continue), so the result is the same to the last bit; ``s`` must increase strictly.
+    """
+    h = np.diff(s)
+    if not np.all(h > 0.0):
+        raise ValueError("refined path stations s must increase strictly")
+    slope = np.diff(l) / h
+    t = (dl[:-1] + dl[1:] - 2 * slope) / h
+    c0, c1, c2, c3 = t / h, (slope - dl[:-1]) / h - t, dl[:-1], l[:-1]
+    i = np.clip(np.searchsorted(s, at, side="right") - 1, 0, len(s) - 2)
+    u = at - s[i]
+    u2 = u * u
+    value = c3[i] + c2[i] * u + c1[i] * u2 + c0[i] * (u2 * u)
+    slope_at = c2[i] + c1[i] * u * 2.0 + c0[i] * u2 * 3.0
+    return value, slope_at
+
+
+def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPath:
+    """The refined ``path`` resampled every ``resolution`` metres, extended by
+    :data:`PATH_EXTENSION` at its end offset, in the world frame."""
+    s0, s1 = float(path.s[0]), float(path.s[-1])
+    n = max(2, math.ceil((s1 - s0) / resolution) + 1)
+    s = np.linspace(s0, s1, n)
+    if len(path.s) >= 2:
+        l, dl = hermite_resample(path.s, path.l, path.dl, s)
+        ddl = np.interp(s, path.s, path.ddl)
+    else:
+        l, dl, ddl = np.full(n, path.l[0]), np.zeros(n), np.zeros(n)
+    n_ext = math.ceil(PATH_EXTENSION / resolution)
+    ext = s1 + np.arange(1, n_ext + 1) * resolution
+    return TrackedPath(road.path_to_cartesian(
+        np.concatenate([s, ext]),
+        np.concatenate([l, np.full(n_ext, l[-1])]),
+        np.concatenate([dl, np.zeros(n_ext)]),
+        np.concatenate([ddl, np.zeros(n_ext)]),
+    ))
