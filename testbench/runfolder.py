@@ -18,6 +18,7 @@ This module writes and reads them; it knows nothing of how they are produced.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import zipfile
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 from planner.records import FloatArray, Plan
 
@@ -106,7 +108,13 @@ class PlanSnapshot:
 
 
 def write_plans(path: Path, snapshots: list[PlanSnapshot]) -> None:
-    """Write ``snapshots`` to ``path`` (``plans.npz``), compressed."""
+    """Write ``snapshots`` to ``path`` (``plans.npz``, deflate-compressed members).
+
+    The file is what ``numpy.savez_compressed`` writes (one ``.npy`` member per array, read
+    back with ``numpy.load``), built in memory and written at once: a run has thousands of
+    small arrays, and numpy's per-member header formatting, seeks on the open file and
+    level-6 compression cost more than the data (level 1 compresses these arrays as well).
+    """
     arrays: dict[str, np.ndarray] = {
         "t": np.array([p.t for p in snapshots], dtype=float),
         "status": np.array([p.status for p in snapshots], dtype="U16"),
@@ -116,7 +124,19 @@ def write_plans(path: Path, snapshots: list[PlanSnapshot]) -> None:
     for k, snap in enumerate(snapshots):
         for name in _SNAPSHOT_ARRAYS:
             arrays[f"c{k}_{name}"] = getattr(snap, name)
-    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
+    headers: dict[tuple[str, tuple[int, ...]], bytes] = {}
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for name, value in arrays.items():
+            array = np.ascontiguousarray(value)
+            key = (npy_format.dtype_to_descr(array.dtype), array.shape)
+            if key not in headers:
+                header = io.BytesIO()
+                npy_format.write_array_header_1_0(
+                    header, {"descr": key[0], "fortran_order": False, "shape": key[1]})
+                headers[key] = header.getvalue()
+            zf.writestr(f"{name}.npy", headers[key] + array.tobytes())
+    path.write_bytes(buffer.getvalue())
 
 
 def read_plans(path: Path) -> list[PlanSnapshot]:
@@ -172,14 +192,25 @@ def read_run_json(run_dir: Path) -> dict[str, Any]:
 
 
 def write_csv(path: Path, columns: tuple[str, ...], rows: dict[str, np.ndarray | list]) -> None:
-    """Write column arrays ``rows`` (all the same length) under the header ``columns``."""
-    n = len(next(iter(rows.values()))) if rows else 0
+    """Write column arrays ``rows`` (all the same length) under the header ``columns``.
+
+    Floats are written as ``repr`` (the shortest text that reads back to the same value),
+    everything else as ``str``.
+    """
+    cells = [_column_text(rows[c]) for c in columns]
+    lengths = {len(c) for c in cells}
+    if len(lengths) > 1:
+        raise ValueError(f"{path}: columns of different lengths {sorted(lengths)}")
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(columns)
-        cols = [rows[c] for c in columns]
-        for i in range(n):
-            writer.writerow([_fmt(c[i]) for c in cols])
+        writer.writerows(zip(*cells, strict=True))
+
+
+def _column_text(values: np.ndarray | list) -> list[str]:
+    if isinstance(values, np.ndarray) and values.dtype.kind == "f":
+        return list(map(float.__repr__, values.tolist()))
+    return [_fmt(v) for v in values]
 
 
 def _fmt(value: object) -> str:
