@@ -1,15 +1,18 @@
 """Drive an FMI 2.0 co-simulation FMU as the testbench vehicle through FMPy's FMU2Slave.
 
 The model description is read once, value references are resolved once, and each
-:meth:`FmuVehicle.step` makes one ``setReal`` (all inputs), one ``doStep`` (the FMU takes its
-own internal substeps) and one ``getReal`` (all outputs). Signal names and units are
-converted by an :class:`vehicle.fmu_map.FmuMapping`.
+:meth:`FmuVehicle.step` makes one ``fmi2SetReal`` (all inputs), one ``fmi2DoStep`` (the FMU
+takes its own internal substeps) and one ``fmi2GetReal`` (all outputs). The calls go through
+FMPy's checked FMI functions (status checks and call logging as ever) with ctypes arrays made
+once, not per step, as FMPy's list-based ``setReal`` / ``getReal`` convenience methods do.
+Signal names and units are converted by an :class:`vehicle.fmu_map.FmuMapping`.
 """
 
 from __future__ import annotations
 
+import math
 import shutil
-from ctypes import byref
+from ctypes import Array, byref
 from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
@@ -20,6 +23,9 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2True,
+    fmi2ValueReference,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -70,6 +76,8 @@ class FmuVehicle:
         self._in_refs = [refs[s.name] for s in m.inputs]
         self._out_refs = [refs[s.name] for s in m.outputs]
         self._init_refs = [refs[s.name] for s in m.initial]
+        self._in_vr, self._in_values = _ctypes_buffers(self._in_refs)
+        self._out_vr, self._out_values = _ctypes_buffers(self._out_refs)
         self._rw_ratio = m.road_wheel_ratio
         self.name = f"fmu:{self.path.name}"
         self.geometry: VehicleGeometry = m.geometry or BMW5.geometry()
@@ -124,7 +132,7 @@ class FmuVehicle:
         except FMICallException as exc:
             raise self._error(f"initialisation ({exc.function})", exc) from exc
         self._initialized = True
-        return self._outputs()
+        return VehicleOutputs(*self._output_values())
 
     def step(self, t_end: float, inputs: VehicleInputs) -> VehicleOutputs:
         """One doStep from the current time to ``t_end`` with ``inputs`` held."""
@@ -133,30 +141,33 @@ class FmuVehicle:
             raise VehicleModelError(f"FMU {self.path.name}: step() before reset()")
         swa = inputs.steering_wheel_angle
         steer = swa / self._rw_ratio if self._rw_ratio is not None else swa
-        m_in = self.mapping.inputs
-        values = [m_in[0].apply(steer), m_in[1].apply(inputs.accel_pedal),
-                  m_in[2].apply(inputs.brake_pedal)]  # fmt: skip
+        m_in, values = self.mapping.inputs, self._in_values
+        values[0] = m_in[0].apply(steer)
+        values[1] = m_in[1].apply(inputs.accel_pedal)
+        values[2] = m_in[2].apply(inputs.brake_pedal)
+        slave = self._slave
         try:
-            self._slave.setReal(self._in_refs, values)
-            self._slave.doStep(currentCommunicationPoint=self.t,
-                               communicationStepSize=t_end - self.t)  # fmt: skip
+            slave.fmi2SetReal(slave.component, self._in_vr, len(values), values)
+            slave.fmi2DoStep(slave.component, self.t, t_end - self.t, fmi2True)
         except FMICallException as exc:
             raise self._error(exc.function, exc) from exc
         self.t = t_end
-        out = self._outputs()
-        bad = out.first_non_finite()
-        if bad is not None:
+        values = self._output_values()
+        out = VehicleOutputs(*values)
+        if not all(map(math.isfinite, values)):
+            bad = out.first_non_finite()
             raise VehicleModelError(f"FMU {self.path.name}: output {bad} is "
                                     f"{getattr(out, bad)!r} at t = {self.t:.3f} s")  # fmt: skip
         return out
 
-    def _outputs(self) -> VehicleOutputs:
+    def _output_values(self) -> list[float]:
+        """All outputs, converted to the testbench's names' units."""
+        slave, raw = self._slave, self._out_values
         try:
-            raw = self._slave.getReal(self._out_refs)
+            slave.fmi2GetReal(slave.component, self._out_vr, len(raw), raw)
         except FMICallException as exc:
             raise self._error(exc.function, exc) from exc
-        return VehicleOutputs(*(m.apply(v) for m, v in zip(self.mapping.outputs, raw,
-                                                          strict=True)))  # fmt: skip
+        return [m.apply(v) for m, v in zip(self.mapping.outputs, raw[:], strict=True)]
 
     def close(self) -> None:
         """Terminate and free the instance, unload the library, delete the unzipped files."""
@@ -171,3 +182,9 @@ class FmuVehicle:
             pass  # terminating an instance in the error state fails; freeing still works
         slave.freeInstance()
         shutil.rmtree(self._unzipdir, ignore_errors=True)
+
+
+def _ctypes_buffers(refs: list[int]) -> tuple[Array, Array]:
+    """The value references ``refs`` and a value array of the same length, as ctypes arrays
+    for the FMI 2.0 get / set functions."""
+    return (fmi2ValueReference * len(refs))(*refs), (fmi2Real * len(refs))()
