@@ -1,0 +1,135 @@
+"""The driver's path: Hermite resampling, mean curvature and look-ahead point.
+
+The fast queries are checked bit for bit against the plain per-segment walks they replace
+(written out here as the reference), since closed-loop runs turn last-bit differences into
+different metrics; and against hand-computed values.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicHermiteSpline
+
+from planner.records import RefinedPath
+from testbench.road import CartesianPath, Road, Segment
+from testbench.tracked_path import PATH_EXTENSION, TrackedPath, hermite_resample, tracked_path
+
+
+def loop_mean_curvature(path: TrackedPath, start: int, along: float, length: float) -> float:
+    """Reference: every segment from ``start`` on, trapezoid share of its overlap."""
+    total, covered = 0.0, 0.0
+    end = along + length
+    last = len(path.x) - 1
+    i = start
+    while i < last and covered < length:
+        lo, hi = max(path.along[i], along), min(path.along[i + 1], end)
+        if hi > lo:
+            total += 0.5 * (path.curvature[i] + path.curvature[i + 1]) * (hi - lo)
+            covered += hi - lo
+        i += 1
+    total += path.curvature[last] * (length - covered)
+    return total / length
+
+
+def walk_point_at(path: TrackedPath, along: float) -> tuple[float, float]:
+    """Reference: walk from the last foot to the segment holding ``along``."""
+    i, last = path._hint, len(path.x) - 2
+    while i < last and path.along[i + 1] < along:
+        i += 1
+    while i > 0 and path.along[i] > along:
+        i -= 1
+    t = (along - path.along[i]) / (path.along[i + 1] - path.along[i])
+    return (path.x[i] + t * (path.x[i + 1] - path.x[i]),
+            path.y[i] + t * (path.y[i + 1] - path.y[i]))
+
+
+def wiggly_path(seed: int, n: int = 300) -> TrackedPath:
+    rng = np.random.default_rng(seed)
+    heading = np.cumsum(rng.normal(0.0, 0.01, n))
+    step = rng.uniform(0.3, 0.7, n)
+    x = np.concatenate([[0.0], np.cumsum(step[:-1] * np.cos(heading[:-1]))])
+    y = np.concatenate([[0.0], np.cumsum(step[:-1] * np.sin(heading[:-1]))])
+    return TrackedPath(CartesianPath(s=np.arange(n, dtype=float), x=x, y=y, heading=heading,
+                                     curvature=rng.normal(0.0, 2e-3, n)))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_mean_curvature_is_the_segment_walk_to_the_last_bit(seed):
+    path = wiggly_path(seed)
+    rng = np.random.default_rng(100 + seed)
+    end = path.along[-1]
+    for _ in range(400):
+        start = int(rng.integers(0, len(path.x) - 1))
+        along = float(rng.choice([path.along[start] + rng.uniform(0.0, 0.7),  # a foot
+                                  path.along[start],  # on a point
+                                  rng.uniform(-5.0, 0.0),  # before the start
+                                  end + rng.uniform(0.0, 5.0)]))  # past the end
+        length = float(rng.choice([rng.uniform(0.01, 0.4), rng.uniform(1.0, 60.0),
+                                   end - along, rng.uniform(100.0, 300.0)]))
+        if length <= 0.0:
+            continue
+        assert path.mean_curvature(start, along, length) == loop_mean_curvature(
+            path, start, along, length)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_point_at_is_the_walk_from_the_last_foot_to_the_last_bit(seed):
+    path = wiggly_path(seed)
+    rng = np.random.default_rng(200 + seed)
+    for _ in range(300):
+        i = int(rng.integers(0, len(path.x) - 1))
+        path.locate(path.x[i] + rng.normal(0.0, 0.3), path.y[i] + rng.normal(0.0, 0.3))
+        along = float(rng.choice([rng.uniform(-3.0, path.along[-1] + 3.0),
+                                  path.along[int(rng.integers(0, len(path.x)))]]))
+        assert path.point_at(along) == walk_point_at(path, along)
+
+
+def test_mean_curvature_of_an_arc_and_a_ramp():
+    s = np.arange(0.0, 100.5, 0.5)
+    zeros = np.zeros_like(s)
+    arc = TrackedPath(Road((Segment.arc(200.0, 1 / 250),), 1, 3.5).path_to_cartesian(
+        s, zeros, zeros, zeros))
+    assert arc.mean_curvature(10, 5.2, 30.0) == pytest.approx(1 / 250, rel=1e-12)
+    # curvature linear in arc length: the trapezoid rule is exact, mean = k at the middle
+    ramp = TrackedPath(CartesianPath(s=s, x=s, y=zeros, heading=zeros, curvature=1e-4 * s))
+    assert ramp.mean_curvature(20, 10.2, 40.0) == pytest.approx(1e-4 * 30.2, rel=1e-12)
+    # 10 m inside the path (mean 1e-4 * 95 there), 20 m beyond at the end value 1e-2
+    assert ramp.mean_curvature(180, 90.0, 30.0) == pytest.approx(
+        (10 * 1e-4 * 95.0 + 20 * 1e-2) / 30.0, rel=1e-12)
+
+
+def test_hermite_resample_is_scipys_spline_to_the_last_bit():
+    rng = np.random.default_rng(7)
+    s = np.cumsum(rng.uniform(2.0, 10.0, 21))
+    l, dl = rng.normal(0.0, 2.0, 21), rng.normal(0.0, 0.05, 21)
+    at = np.concatenate([np.linspace(s[0], s[-1], 400), s, [s[0] - 3.0, s[-1] + 4.0]])
+    value, slope = hermite_resample(s, l, dl, at)
+    spline = CubicHermiteSpline(s, l, dl)
+    assert np.array_equal(value, spline(at))
+    assert np.array_equal(slope, spline(at, 1))
+
+
+def test_hermite_resample_reproduces_a_cubic():
+    s = np.array([0.0, 1.0, 3.0])
+    value, slope = hermite_resample(s, s**3 - s, 3 * s**2 - 1, np.array([0.5, 2.0, 2.5]))
+    assert value == pytest.approx([0.125 - 0.5, 6.0, 15.625 - 2.5], abs=1e-12)
+    assert slope == pytest.approx([-0.25, 11.0, 17.75], abs=1e-12)
+    with pytest.raises(ValueError, match="increase strictly"):
+        hermite_resample(np.array([0.0, 1.0, 1.0]), s, s, s)
+
+
+def test_tracked_path_is_resampled_and_extended_at_the_end_offset():
+    road = Road((Segment.straight(500.0),), 2, 3.5)
+    s = np.linspace(100.0, 200.0, 11)
+    l = 1.75 * (1.0 - np.cos(math.pi * (s - 100.0) / 100.0))  # 0 -> 3.5 m
+    dl = 1.75 * math.pi / 100.0 * np.sin(math.pi * (s - 100.0) / 100.0)
+    path = RefinedPath(s=s, l=l, dl=dl, ddl=np.zeros_like(s), dddl=np.zeros_like(s))
+    tracked = tracked_path(road, path, 0.5)
+    assert len(tracked.x) == 201 + PATH_EXTENSION / 0.5
+    assert tracked.x[0] == pytest.approx(100.0) and tracked.x[200] == pytest.approx(200.0)
+    assert tracked.y[0] == pytest.approx(0.0) and tracked.y[200] == pytest.approx(3.5)
+    assert tracked.x[-1] == pytest.approx(200.0 + PATH_EXTENSION)
+    assert tracked.y[-1] == pytest.approx(3.5)
+    # halfway the cosine is at its steepest: heading atan(l') there
+    assert tracked.heading[100] == pytest.approx(math.atan(1.75 * math.pi / 100.0), rel=1e-4)
