@@ -1,11 +1,19 @@
-"""The run-folder readers: round trips and named errors for damaged files."""
+"""The run-folder writers and readers: cell text, plans.npz against numpy's own writer, round
+trips and named errors for damaged files."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from testbench.runfolder import RunFolderError, read_csv, write_csv
+from testbench.runfolder import (
+    PlanSnapshot,
+    RunFolderError,
+    read_csv,
+    read_plans,
+    write_csv,
+    write_plans,
+)
 
 COLUMNS = ("t", "x", "id")
 
@@ -49,3 +57,55 @@ def test_missing_column_is_named(tmp_path):
     _write(path)
     with pytest.raises(RunFolderError, match=r"columns yaw missing"):
         read_csv(path, ("t", "yaw"))
+
+
+def test_csv_cells_are_the_text_of_each_value(tmp_path):
+    path = tmp_path / "b.csv"
+    write_csv(path, ("a", "b", "c", "d"), {
+        "a": np.array([0.1, 1e-300, np.nan]), "b": np.array([3, -4, 5]),
+        "c": [np.float64(2.5), "x y", True], "d": np.array([1.0, 2.0, 3.0], dtype=np.float32)})
+    assert path.read_text().splitlines() == [
+        "a,b,c,d", "0.1,3,2.5,1.0", "1e-300,-4,x y,2.0", "nan,5,True,3.0"]
+    with pytest.raises(ValueError, match=r"b\.csv: columns of different lengths \[2, 3\]"):
+        write_csv(path, ("a", "b"), {"a": np.zeros(3), "b": np.zeros(2)})
+
+
+def _snapshots(n: int) -> list[PlanSnapshot]:
+    rng = np.random.default_rng(3)
+    snaps = []
+    for k in range(n):
+        m = int(rng.integers(0, 30))
+        snaps.append(PlanSnapshot(
+            t=0.1 * k, status=("ok", "fallback", "blocked")[k % 3], ego_s=10.0 * k,
+            ego_l=float(rng.normal()), grid_s=rng.normal(size=m), grid_l=rng.normal(size=3),
+            occupied=rng.random((m, 3)) > 0.5, rough_s=rng.normal(size=m),
+            rough_l=rng.normal(size=m), corridor_s=rng.normal(size=m // 2),
+            corridor_lmin=rng.normal(size=m // 2), corridor_lmax=rng.normal(size=m // 2),
+            path_s=rng.normal(size=21), path_l=rng.normal(size=21),
+            obstacles=rng.normal(size=(k % 4, 6))))
+    return snaps
+
+
+def test_plans_file_holds_what_savez_compressed_writes(tmp_path):
+    snaps = _snapshots(40)
+    write_plans(tmp_path / "plans.npz", snaps)
+    # the same arrays written by numpy, as run folders were written before
+    reference = {"t": np.array([p.t for p in snaps]),
+                 "status": np.array([p.status for p in snaps], dtype="U16"),
+                 "ego_s": np.array([p.ego_s for p in snaps]),
+                 "ego_l": np.array([p.ego_l for p in snaps])}
+    for k, p in enumerate(snaps):
+        for name in ("grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s",
+                     "corridor_lmin", "corridor_lmax", "path_s", "path_l", "obstacles"):
+            reference[f"c{k}_{name}"] = getattr(p, name)
+    np.savez_compressed(tmp_path / "numpy.npz", **reference)
+    with np.load(tmp_path / "plans.npz") as ours, np.load(tmp_path / "numpy.npz") as theirs:
+        assert sorted(ours.files) == sorted(theirs.files) == sorted(reference)
+        for key in reference:
+            assert ours[key].dtype == theirs[key].dtype and ours[key].shape == theirs[key].shape
+            np.testing.assert_array_equal(ours[key], theirs[key])
+    for path in (tmp_path / "plans.npz", tmp_path / "numpy.npz"):
+        back = read_plans(path)
+        assert [p.status for p in back] == [p.status for p in snaps]
+        np.testing.assert_array_equal(back[7].occupied, snaps[7].occupied)
+        np.testing.assert_array_equal(back[39].obstacles, snaps[39].obstacles)
