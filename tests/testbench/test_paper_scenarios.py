@@ -11,38 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from paper_runs import COMBINATIONS
 
 from testbench import metrics as run_metrics
-from testbench import scenario as scenarios
-from testbench.cosim import TARGET_LOG_FIELDS, CoSimulation
-from testbench.run import make_planner
-from vehicle.factory import make_vehicle
+from testbench.cosim import TARGET_LOG_FIELDS
 
 TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
 
 
-def _simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str):
-    sc = scenarios.load(name)
-    vehicle = make_vehicle(vehicle_kind)
-    planner, _ = make_planner(planner_kind, sc, vehicle.geometry)
-    try:
-        return sc, CoSimulation(sc, planner, vehicle, controller).run()
-    finally:
-        vehicle.close()
-
-
-COMBINATIONS = [
-    (name, planner, controller, "twotrack-fmu")
-    for name in ("scenario1", "scenario2", "scenario3")
-    for planner in ("proposed", "baseline")
-    for controller in ("stanley", "pure-pursuit")
-] + [(name, "proposed", "stanley", "twotrack") for name in ("scenario1", "scenario3")]
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "planner_kind", "controller", "vehicle_kind"), COMBINATIONS)
-def test_scenario_is_driven_safely(name, planner_kind, controller, vehicle_kind):
-    sc, result = _simulate(name, planner_kind, controller, vehicle_kind)
+def test_scenario_is_driven_safely(paper_run, name, planner_kind, controller, vehicle_kind):
+    sc, result = paper_run(name, planner_kind, controller, vehicle_kind)
     assert result.status == "completed", result.message
     assert result.collisions == 0
     assert result.min_gap > 1.0  # [m] never closer than 1 m to any target footprint
@@ -62,10 +42,10 @@ def test_scenario_is_driven_safely(name, planner_kind, controller, vehicle_kind)
 
 
 @pytest.mark.slow
-def test_scenario3_cut_in_forces_a_replan():
+def test_scenario3_cut_in_forces_a_replan(paper_run):
     """TG4 cuts into the middle lane while the ego overtakes TG3: the plans made just before
     the cut-in end in the middle lane, the ones made just after it end in the left lane."""
-    sc, result = _simulate("scenario3", "proposed", "stanley", "twotrack-fmu")
+    sc, result = paper_run("scenario3", "proposed", "stanley", "twotrack-fmu")
     assert result.status == "completed", result.message
     ids = [t.id for t in sc.targets]
     tg4_l = result.target_log[:, ids.index("TG4"), TL]
