@@ -1,30 +1,48 @@
-"""``testbench bench``: planner stage timings and co-simulation speed (DESIGN.md).
+"""``testbench bench``: planner stage timings, co-simulation speed and start-up (DESIGN.md).
 
 The JSON object (``testbench bench --json``) is nested along DESIGN.md's dotted names::
 
     {"planner": {"proposed": {...}, "baseline": {...},
-                 "ratio_baseline_to_proposed": {"cycle_median": ..., ...}},
-     "cosim": {"scenario1": {"twotrack": {...}, "twotrack-fmu": {...}}, ...},
+                 "ratio_baseline_to_proposed": {"cycle_median": ..., ...},
+                 "target_scaling": {"proposed": {...}, "baseline": {...}}},
+     "cosim": {"scenario1": {"twotrack": {..., "by_controller": {...}}, "twotrack-fmu": {...}},
+               ...},
+     "startup": {"total_s": ..., ...},
+     "targets": {"rtf_fmu_stanley": {"value", "target", "at_least", "met", "source"}, ...},
      "settings": {...}}
 
 Both planners are measured on the same inputs in the same process, interleaved cycle by
 cycle (:func:`testbench.bench_planner.measure_planners`), so the ratio is meaningful on a
-noisy machine. Then every shipped scenario is simulated closed loop (proposed planner,
-Stanley) with each vehicle kind and its real-time factor (simulated seconds per wall second)
-reported, with the vehicle's bare stepping rate beside it. Timings are medians; nothing here
-is asserted.
+noisy machine; so are the same situations with one target and with
+:data:`MANY_TARGETS` (:func:`testbench.bench_planner.measure_target_scaling`). Then every
+shipped scenario is simulated closed loop (proposed planner, Stanley) with each vehicle
+kind and its real-time factor (simulated seconds per wall second) reported, with the
+vehicle's bare stepping rate beside it; scenario 1, the issue's yardstick, is run
+:data:`COSIM_REPEATS` times with each vehicle and each driver, interleaved, and reported as
+medians. Last, :func:`testbench.bench_startup.measure_startup` starts fresh interpreters.
+``targets`` puts every figure the speed issue names beside its target. Nothing here is
+asserted.
 """
 
 from __future__ import annotations
 
 import os
 import platform
+import statistics
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from testbench import scenario as scenarios
-from testbench.bench_planner import measure_planners, scenario1_situations
-from testbench.cosim import CoSimulation
+from testbench.bench_planner import (
+    measure_planners,
+    measure_target_scaling,
+    scenario1_situations,
+    with_traffic,
+)
+from testbench.bench_startup import measure_startup
+from testbench.cosim import CoSimulation, SimResult
+from testbench.driver import CONTROLLERS
 from testbench.planners import PLANNERS
 from testbench.run import make_planner
 from vehicle.factory import make_vehicle
@@ -32,8 +50,47 @@ from vehicle.throughput import steps_per_second
 
 VEHICLE_KINDS = ("twotrack", "twotrack-fmu")
 SITUATIONS, REPEATS = 40, 5
+SCALING_SITUATIONS, SCALING_REPEATS, MANY_TARGETS = 20, 3, 50
+COSIM_SCENARIO, COSIM_REPEATS = "scenario1", 3
+STARTUP_REPEATS = 5
 THROUGHPUT_SECONDS = 10.0
 _RATIO_KEYS = ("cycle_median_s", "cycle_p95_s", "search", "corridor", "mpc")
+
+
+@dataclass(frozen=True)
+class Target:
+    """One figure of the speed issue: where it is in the results and what it must reach."""
+
+    name: str
+    source: tuple[str, ...]  # keys into the results object
+    target: float | None  # None: reported, no target
+    at_least: bool  # True: value >= target, False: value <= target
+    unit: str  # "x" real time, "s", "ratio" or "steps/s"
+
+
+def _by_controller(vehicle: str, controller: str, key: str = "rtf") -> tuple[str, ...]:
+    return ("cosim", COSIM_SCENARIO, vehicle, "by_controller", controller, key)
+
+
+TARGETS: tuple[Target, ...] = (
+    Target("rtf_fmu_stanley", _by_controller("twotrack-fmu", "stanley"), 100.0, True, "x"),
+    Target("rtf_fmu_pure_pursuit", _by_controller("twotrack-fmu", "pure-pursuit"), 100.0,
+           True, "x"),
+    Target("rtf_python_stanley", _by_controller("twotrack", "stanley"), 50.0, True, "x"),
+    Target("rtf_python_pure_pursuit", _by_controller("twotrack", "pure-pursuit"), 50.0, True,
+           "x"),
+    Target("startup_s", ("startup", "total_s"), 0.5, False, "s"),
+    Target("planner_cycle_median_s", ("planner", "proposed", "cycle_median_s"), 0.5e-3, False,
+           "s"),
+    Target("planner_cycle_p95_s", ("planner", "proposed", "cycle_p95_s"), 0.8e-3, False, "s"),
+    Target("targets_50_to_1_proposed", ("planner", "target_scaling", "proposed", "ratio"),
+           2.0, False, "ratio"),
+    Target("targets_50_to_1_baseline", ("planner", "target_scaling", "baseline", "ratio"),
+           None, False, "ratio"),
+    Target("python_vehicle_steps_per_s",
+           ("cosim", COSIM_SCENARIO, "twotrack", "vehicle_steps_per_s"), 20000.0, True,
+           "steps/s"),
+)
 
 
 def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, float | None]:
@@ -43,23 +100,85 @@ def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, flo
     }
 
 
-def _cosim(name: str, vehicle_kind: str) -> dict[str, Any]:
+def _simulate(name: str, vehicle_kind: str, controller: str) -> SimResult:
     sc = scenarios.load(name)
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner("proposed", sc, vehicle.geometry)
     try:
-        result = CoSimulation(sc, planner, vehicle, "stanley").run()
-        rate = steps_per_second(vehicle, THROUGHPUT_SECONDS, 1.0 / sc.rates.controller_hz)
+        return CoSimulation(sc, planner, vehicle, controller).run()
     finally:
         vehicle.close()
+
+
+def _vehicle_rate(name: str, vehicle_kind: str) -> float:
+    vehicle = make_vehicle(vehicle_kind)
+    try:
+        dt = 1.0 / scenarios.load(name).rates.controller_hz
+        return steps_per_second(vehicle, THROUGHPUT_SECONDS, dt)
+    finally:
+        vehicle.close()
+
+
+def _summary(results: list[SimResult]) -> dict[str, Any]:
+    """Medians over repeated runs of one scenario, vehicle and driver."""
+    walls = [r.wall_time for r in results]
+    plans = [sum(c.wall for c in r.cycles) for r in results]
+    sim = results[0].sim_time
     return {
-        "status": result.status,
-        "sim_time_s": result.sim_time,
-        "wall_time_s": result.wall_time,
-        "rtf": result.sim_time / result.wall_time,
-        "plan_time_total_s": sum(c.wall for c in result.cycles),
-        "vehicle_steps_per_s": rate,
+        "status": ",".join(sorted({r.status for r in results})),
+        "sim_time_s": sim,
+        "wall_time_s": statistics.median(walls),
+        "rtf": statistics.median(sim / w for w in walls),
+        "plan_time_total_s": statistics.median(plans),
+        "rtf_without_planner": statistics.median(sim / (w - p) for w, p in zip(walls, plans,
+                                                                              strict=True)),
+        "runs": len(results),
     }
+
+
+def _cosim(progress: Callable[[str], None]) -> dict[str, Any]:
+    """Scenario 1 repeated with every vehicle and driver (interleaved), the other scenarios
+    once with Stanley; each vehicle's bare stepping rate."""
+    runs: dict[tuple[str, str], list[SimResult]] = {}
+    for repeat in range(COSIM_REPEATS):
+        for kind in VEHICLE_KINDS:
+            for controller in CONTROLLERS:
+                progress(f"bench: co-simulation {COSIM_SCENARIO} with {kind} and {controller} "
+                         f"({repeat + 1}/{COSIM_REPEATS})")
+                runs.setdefault((kind, controller), []).append(
+                    _simulate(COSIM_SCENARIO, kind, controller))
+    cosim: dict[str, Any] = {}
+    for name in scenarios.shipped():
+        cosim[name] = {}
+        for kind in VEHICLE_KINDS:
+            if name == COSIM_SCENARIO:
+                by_controller = {c: _summary(runs[(kind, c)]) for c in CONTROLLERS}
+                entry = {**by_controller["stanley"], "by_controller": by_controller}
+            else:
+                progress(f"bench: co-simulation {name} with {kind}")
+                entry = _summary([_simulate(name, kind, "stanley")])
+            entry["vehicle_steps_per_s"] = _vehicle_rate(name, kind)
+            cosim[name][kind] = entry
+    return cosim
+
+
+def _lookup(results: dict[str, Any], keys: tuple[str, ...]) -> Any:
+    value: Any = results
+    for key in keys:
+        value = value[key]
+    return value
+
+
+def check_targets(results: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Every :data:`TARGETS` figure: its value, target, direction and whether it is met."""
+    out: dict[str, dict[str, Any]] = {}
+    for t in TARGETS:
+        value = float(_lookup(results, t.source))
+        met = None if t.target is None else (value >= t.target if t.at_least
+                                              else value <= t.target)
+        out[t.name] = {"value": value, "target": t.target, "at_least": t.at_least,
+                       "met": met, "unit": t.unit, "source": ".".join(t.source)}
+    return out
 
 
 def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
@@ -70,20 +189,35 @@ def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any
         planners, scenario1_situations(SITUATIONS, seed=0), REPEATS
     )
     timing["ratio_baseline_to_proposed"] = _ratios(timing["baseline"], timing["proposed"])
-    cosim: dict[str, Any] = {}
-    for name in scenarios.shipped():
-        cosim[name] = {}
-        for kind in VEHICLE_KINDS:
-            progress(f"bench: co-simulation {name} with {kind}")
-            cosim[name][kind] = _cosim(name, kind)
-    return {
+    progress(f"bench: planners with 1 and {MANY_TARGETS} targets (interleaved)")
+    one = scenario1_situations(SCALING_SITUATIONS, seed=1)
+    timing["target_scaling"] = measure_target_scaling(
+        planners, one, with_traffic(one, MANY_TARGETS, seed=1), SCALING_REPEATS
+    )
+    cosim = _cosim(progress)
+    progress("bench: start-up of testbench run (fresh interpreters)")
+    results: dict[str, Any] = {
         "planner": timing,
         "cosim": cosim,
+        "startup": measure_startup(STARTUP_REPEATS),
         "settings": {
             "situations": SITUATIONS, "repeats": REPEATS, "cpu_count": os.cpu_count(),
             "python": platform.python_version(), "machine": platform.machine(),
+            "scaling_situations": SCALING_SITUATIONS, "scaling_repeats": SCALING_REPEATS,
+            "many_targets": MANY_TARGETS, "cosim_repeats": COSIM_REPEATS,
+            "startup_repeats": STARTUP_REPEATS,
         },
     }
+    results["targets"] = check_targets(results)
+    return results
+
+
+def _figure(unit: str, value: float) -> str:
+    if unit == "s":
+        return f"{value * 1e3:.3f} ms" if value < 0.1 else f"{value:.3f} s"
+    if unit == "steps/s":
+        return f"{value:.0f} steps/s"
+    return f"{value:.1f}x" if unit == "x" else f"{value:.2f}"
 
 
 def format_table(results: dict[str, Any]) -> str:
@@ -101,10 +235,31 @@ def format_table(results: dict[str, Any]) -> str:
         lines.append(f"proposed: one MPC solve median {solve * 1e6:.1f} us")
     ratio = timing["ratio_baseline_to_proposed"]["cycle_median"]
     lines.append(f"baseline / proposed cycle median: {ratio:.2f}")
+    for kind, r in timing["target_scaling"].items():
+        lines.append(f"{kind}: {r['targets']} targets {r['many_targets_cycle_median_s'] * 1e3:.3f}"
+                     f" ms vs 1 target {r['one_target_cycle_median_s'] * 1e3:.3f} ms per cycle "
+                     f"({r['ratio']:.2f}x)")
     lines.append("")
-    lines.append("co-simulation  vehicle        sim [s]  wall [s]  RTF    vehicle steps/s")
+    lines.append("co-simulation  vehicle        driver        sim [s]  wall [s]  RTF    "
+                 "RTF w/o planner  vehicle steps/s")
     for name, per_vehicle in results["cosim"].items():
-        for kind, r in per_vehicle.items():
-            lines.append(f"{name:14s} {kind:14s} {r['sim_time_s']:7.1f} {r['wall_time_s']:8.2f}"
-                         f"  {r['rtf']:5.1f}  {r['vehicle_steps_per_s']:12.0f}")
+        for kind, entry in per_vehicle.items():
+            for controller, r in entry.get("by_controller", {"stanley": entry}).items():
+                lines.append(
+                    f"{name:14s} {kind:14s} {controller:13s} {r['sim_time_s']:7.1f}"
+                    f" {r['wall_time_s']:8.2f}  {r['rtf']:5.1f}  {r['rtf_without_planner']:15.1f}"
+                    f"  {entry['vehicle_steps_per_s']:14.0f}")
+    s = results["startup"]
+    lines.append("")
+    lines.append(f"start-up of testbench run: {s['total_s']:.3f} s (testbench.cli {s['cli']:.3f}"
+                 f", loop {s['loop']:.3f}, metrics {s['metrics']:.3f}, run {s['run']:.3f}, FMU "
+                 f"{s['fmu_load']:.3f}, set-up {s['setup']:.3f}); without the metrics "
+                 f"module's imports {s['without_metrics_imports_s']:.3f} s")
+    lines.append("")
+    lines.append("figure                       value            target              met")
+    for name, t in results["targets"].items():
+        target = "-" if t["target"] is None else (
+            f"{'>=' if t['at_least'] else '<='} {_figure(t['unit'], t['target'])}")
+        met = "-" if t["met"] is None else ("yes" if t["met"] else "NO")
+        lines.append(f"{name:28s} {_figure(t['unit'], t['value']):16s} {target:19s} {met}")
     return "\n".join(lines)

@@ -3,6 +3,7 @@ per-stage timer usable for any :class:`planner.interface.Planner`."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -10,10 +11,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.interface import Planner
-from planner.records import EgoFrenetState, LaneLayout, ObstacleTrack, PlanningInput
+from planner.records import (
+    EgoFrenetState,
+    LaneLayout,
+    ObstacleTrack,
+    PlanningInput,
+    PlanStatus,
+)
 
 _EGO_SPEED = 110.0 / 3.6
 _TARGET_SPEED = 90.0 / 3.6
+_TRAFFIC_BEHIND = (-300.0, -30.0)  # [m] from the ego: where the added targets are
+_TRAFFIC_AHEAD = (150.0, 800.0)
+_TRAFFIC_SPEEDS = (90.0 / 3.6, 110.0 / 3.6)  # [m/s]
+_TRAFFIC_SPACING = 15.0  # [m] least distance between two added targets in one lane
 
 
 def scenario1_situations(n: int, seed: int = 0) -> list[PlanningInput]:
@@ -43,6 +54,41 @@ def scenario1_situations(n: int, seed: int = 0) -> list[PlanningInput]:
         )
         inputs.append(PlanningInput(ego=ego, obstacles=(target,), lanes=lanes))
     return inputs
+
+
+def with_traffic(inputs: list[PlanningInput], n_targets: int, seed: int = 0
+                 ) -> list[PlanningInput]:
+    """``inputs`` with targets added until each has ``n_targets``, for the cost of many
+    targets against one at the same decision.
+
+    The added targets leave the near field alone: they drive 30-300 m behind or 150-800 m
+    ahead of the ego, in random lanes at 90-110 km/h, at least 15 m apart in a lane
+    (deterministic for ``seed``). Both planners see and process them (predict, grid,
+    corridor, clearance) and still make the one-target plan. Denser traffic across the
+    horizon would not measure the cost per target: it blocks the road, and a blocked cycle
+    skips the QP stage and is cheaper than a free one.
+    """
+    behind, ahead = _TRAFFIC_BEHIND, _TRAFFIC_AHEAD
+    rng = np.random.default_rng(seed)
+    out = []
+    for inp in inputs:
+        lanes = inp.lanes.lane_centers
+        room = len(lanes) * (behind[1] - behind[0] + ahead[1] - ahead[0])
+        if (n_targets - len(inp.obstacles)) * _TRAFFIC_SPACING > 0.5 * room:
+            raise ValueError(f"{n_targets} targets do not fit {len(lanes)} lanes at "
+                             f"{_TRAFFIC_SPACING:g} m apart")
+        tracks = list(inp.obstacles)
+        taken: list[tuple[float, float]] = []
+        while len(tracks) < n_targets:
+            l = lanes[int(rng.integers(len(lanes)))]
+            s = inp.ego.s + float(rng.uniform(*(behind if rng.random() < 0.5 else ahead)))
+            if any(l == l2 and abs(s - s2) < _TRAFFIC_SPACING for l2, s2 in taken):
+                continue
+            taken.append((l, s))
+            tracks.append(ObstacleTrack(id=f"traffic{len(tracks)}", s=s, l=l, length=4.7,
+                                        width=1.85, vs=float(rng.uniform(*_TRAFFIC_SPEEDS))))
+        out.append(dataclasses.replace(inp, obstacles=tuple(tracks)))
+    return out
 
 
 @dataclass
@@ -105,3 +151,40 @@ def measure_planner(
 ) -> dict[str, float | None]:
     """:func:`measure_planners` for a single planner."""
     return measure_planners({planner.name: planner}, inputs, repeats)[planner.name]
+
+
+def measure_target_scaling(
+    planners: Mapping[str, Planner], one: list[PlanningInput], many: list[PlanningInput],
+    repeats: int,
+) -> dict[str, dict[str, float | int]]:
+    """Cycle medians [s] of each planner on the situations ``one`` and on the same
+    situations with more targets (``many``, e.g. from :func:`with_traffic`), and their ratio.
+
+    Interleaved situation by situation and planner by planner (one, then many), so the ratio
+    is measured under the same machine load. ``many_targets_not_ok_cycles`` counts the
+    cycles with many targets whose plan was a fallback or blocked.
+    """
+    if len(one) != len(many) or not one or repeats < 1 or not planners:
+        raise ValueError("scaling needs planners, paired non-empty situations, repeats >= 1")
+    cycles: dict[str, tuple[list[float], list[float]]] = {n: ([], []) for n in planners}
+    not_ok = dict.fromkeys(planners, 0)
+    for _ in range(repeats):
+        for few, lots in zip(one, many, strict=True):
+            for name, planner in planners.items():
+                for inp, sink in zip((few, lots), cycles[name], strict=True):
+                    t0 = time.perf_counter()
+                    plan = planner.plan(inp)
+                    sink.append(time.perf_counter() - t0)
+                    not_ok[name] += inp is lots and plan.status != PlanStatus.OK
+    out: dict[str, dict[str, float | int]] = {}
+    for name, (t_one, t_many) in cycles.items():
+        m_one, m_many = float(np.median(t_one)), float(np.median(t_many))
+        out[name] = {
+            "targets": len(many[0].obstacles),
+            "one_target_cycle_median_s": m_one,
+            "many_targets_cycle_median_s": m_many,
+            "ratio": m_many / m_one,
+            "cycles": len(t_one),
+            "many_targets_not_ok_cycles": not_ok[name],
+        }
+    return out
