@@ -119,11 +119,55 @@ class DrivetrainParams:
 
 @dataclass(frozen=True)
 class BrakeParams:
-    """Brake torque from the brake pedal (no ABS)."""
+    """Brake torque from the brake pedal (the pedal's torque; ABS may lower it, see
+    :class:`AbsParams`)."""
 
     max_torque: float = 7000.0  # [N m] total at pedal 1: above the ~5.1 kN m that lock all
     #                    wheels at mu = 1 (m g mu R), as real brakes are
     front_share: float = 0.65  # [-] typical front brake distribution of a sedan
+
+
+@dataclass(frozen=True)
+class AbsParams:
+    """Anti-lock brakes: per-wheel brake-pressure modulation on the braking slip.
+
+    Each wheel has a torque limit below the pedal's brake torque (the wheel cylinder
+    pressure, in torque units). When the wheel's braking slip -kappa exceeds ``slip_dump``
+    the limit drops ("dump", outlet valve open) at ``dump_rate``; within the band it holds;
+    below ``slip_reapply`` it rises again at ``reapply_rate`` until it reaches the pedal's
+    torque, which then passes unchanged. The slip thresholds bracket the tyre's peak (kappa
+    0.145 at mu = 1, 0.073 at mu = 0.5), where the force is within 10 % of its maximum.
+    Rates are per second relative to the wheel's full-pedal brake torque (a hydraulic unit
+    dumps a front caliper's 100-150 bar in 50-100 ms and re-applies 3-5 times slower).
+    Below ``min_speed`` ABS releases, as production systems do near standstill.
+    ``enabled = False`` gives the unmodulated brake (the model before ABS) exactly.
+    """
+
+    enabled: bool = True  # [-] ABS on; off = pedal torque always passes
+    slip_dump: float = 0.12  # [-] braking slip above which the pressure is dumped
+    slip_reapply: float = 0.08  # [-] braking slip below which the pressure is re-applied
+    dump_rate: float = 40.0  # [1/s] dump rate, fraction of full-pedal torque per second
+    reapply_rate: float = 4.0  # [1/s] re-apply rate, fraction of full-pedal torque per second
+    min_speed: float = 2.0  # [m/s] wheel speed below which ABS does not act (7 km/h)
+
+
+@dataclass(frozen=True)
+class TcsParams:
+    """Traction control: the drive torque is limited while a driven wheel spins.
+
+    One torque limit on the engine (a production TCS cuts engine torque by ignition and
+    throttle), the same modulation as one ABS channel on the largest drive slip kappa of
+    the driven wheels: above ``slip_cut`` the limit drops at ``cut_rate``, within the band
+    it holds, below ``slip_restore`` it rises at ``restore_rate`` until it reaches the
+    pedal's torque. Rates relative to the maximum wheel torque. ``enabled = False`` gives
+    the unlimited drive (the model before TCS) exactly.
+    """
+
+    enabled: bool = True  # [-] TCS on; off = pedal torque always passes
+    slip_cut: float = 0.12  # [-] drive slip above which the torque is cut
+    slip_restore: float = 0.08  # [-] drive slip below which the torque is restored
+    cut_rate: float = 80.0  # [1/s] cut rate, fraction of the maximum wheel torque per second
+    restore_rate: float = 4.0  # [1/s] restore rate, fraction of the maximum wheel torque per s
 
 
 @dataclass(frozen=True)
@@ -158,6 +202,8 @@ class VehicleParams:
     wheel: WheelParams = WheelParams()
     drivetrain: DrivetrainParams = DrivetrainParams()
     brakes: BrakeParams = BrakeParams()
+    abs: AbsParams = AbsParams()
+    tcs: TcsParams = TcsParams()
     resistance: ResistanceParams = ResistanceParams()
     body: BodyParams = BodyParams()
 
@@ -215,17 +261,26 @@ def flat_parameters(params: VehicleParams) -> dict[str, float]:
     return out
 
 
-TUNABLE = ("mass", "steering_ratio", "mu")
+TUNABLE = ("mass", "steering_ratio", "mu", "abs", "tcs")
 """Names of the tunable parameters shared by the Python model and the FMU."""
 
 
 def with_tunables(params: VehicleParams, values: dict[str, float]) -> VehicleParams:
-    """Apply the tunable parameters ``mass`` [kg], ``steering_ratio`` [-] and ``mu`` (tyre
-    friction scaling, both axles) to ``params``; unknown names raise ValueError."""
+    """Apply the tunable parameters ``mass`` [kg], ``steering_ratio`` [-], ``mu`` (tyre
+    friction scaling, both axles), ``abs`` and ``tcs`` (1 on, 0 off) to ``params``; unknown
+    names or switches other than 0 / 1 raise ValueError."""
     unknown = sorted(set(values) - set(TUNABLE))
     if unknown:
         raise ValueError(f"unknown vehicle parameter(s) {unknown}; expected some of {TUNABLE}")
+    for name in ("abs", "tcs"):
+        if name in values and values[name] not in (0, 1):
+            raise ValueError(f"vehicle parameter {name} is {values[name]!r}; expected 0 (off) "
+                             "or 1 (on)")  # fmt: skip
     out = params
+    if "abs" in values:
+        out = replace(out, abs=replace(out.abs, enabled=bool(values["abs"])))
+    if "tcs" in values:
+        out = replace(out, tcs=replace(out.tcs, enabled=bool(values["tcs"])))
     if "mass" in values:
         out = replace(out, chassis=replace(out.chassis, mass=float(values["mass"])))
     if "steering_ratio" in values:

@@ -23,7 +23,7 @@ enum {
     VR_X = 10, VR_Y = 11, VR_YAW = 12, VR_VX = 13, VR_VY = 14, VR_YAW_RATE = 15,
     VR_AX = 16, VR_AY = 17, VR_ROAD_WHEEL_ANGLE = 18,
     VR_X0 = 100, VR_Y0 = 101, VR_YAW0 = 102, VR_VX0 = 103,
-    VR_MASS = 110, VR_STEERING_RATIO = 111, VR_MU = 112
+    VR_MASS = 110, VR_STEERING_RATIO = 111, VR_MU = 112, VR_ABS = 113, VR_TCS = 114
 };
 
 typedef enum { ST_INSTANTIATED, ST_INIT, ST_STEP, ST_TERMINATED, ST_ERROR } Phase;
@@ -188,6 +188,8 @@ static double output_value(Instance *c, fmi2ValueReference vr, int *ok) {
     case VR_MASS: return c->params.chassis.mass;
     case VR_STEERING_RATIO: return c->params.steering.ratio;
     case VR_MU: return c->params.front_tyre.mu_scale;
+    case VR_ABS: return c->params.abs.enabled;
+    case VR_TCS: return c->params.tcs.enabled;
     default: *ok = 0; return 0.0;
     }
 }
@@ -242,6 +244,15 @@ static fmi2Status set_one(Instance *c, fmi2ValueReference vr, double v) {
         if (vr == VR_MASS) c->params.chassis.mass = v;
         else if (vr == VR_STEERING_RATIO) c->params.steering.ratio = v;
         else c->params.front_tyre.mu_scale = c->params.rear_tyre.mu_scale = v;
+        return fmi2OK;
+    case VR_ABS: case VR_TCS:
+        if (v != 0.0 && v != 1.0) {
+            log_msg(c, fmi2Error, "logStatusError", "fmi2SetReal: parameter %s is %g; expected "
+                    "0 (off) or 1 (on)", vr == VR_ABS ? "abs" : "tcs", v);
+            return fmi2Error;
+        }
+        if (vr == VR_ABS) c->params.abs.enabled = v;
+        else c->params.tcs.enabled = v;
         return fmi2OK;
     default:
         log_msg(c, fmi2Error, "logStatusError", "fmi2SetReal: value reference %u is not an "

@@ -1,10 +1,10 @@
 /* Two-track model of the BMW-5-like car in C99: the same equations and integration scheme
- * as vehicle/twotrack.py and vehicle/tyre.py (see their docstrings for the derivation):
- * Magic Formula tyres with load-dependent peak and PAC2002 cosine-weighted combined slip,
- * quasi-static load transfer with lagged accelerations, Ackermann steering behind a
- * first-order rate-limited actuator, RWD drive with torque and power limits, brakes, drag
- * and rolling resistance. Explicit Euler on body velocities, semi-implicit Euler on the
- * pose, linearly implicit Euler on the wheel spins.
+ * as vehicle/twotrack_equations.py (see its docstrings for the derivation): Magic Formula
+ * tyres with load-dependent peak and PAC2002 cosine-weighted combined slip, quasi-static
+ * load transfer with lagged accelerations, Ackermann steering behind a first-order
+ * rate-limited actuator, RWD drive with torque and power limits and traction control,
+ * brakes with ABS, drag and rolling resistance. Explicit Euler on body velocities,
+ * semi-implicit Euler on the pose, linearly implicit Euler on the wheel spins.
  */
 #include <math.h>
 #include <stddef.h>
@@ -57,6 +57,31 @@ static void tyre_forces(const Bmw5Tyre *t, double fz0, double kappa, double alph
     *slope_out = slope > 0.0 ? slope : 0.0;
 }
 
+/* Torque limit of one ABS / TCS channel after a substep (modulated_limit in
+ * vehicle/twotrack_equations.py): dump while the slip is above slip_high and not falling,
+ * hold while it falls or lies in the band, re-apply below slip_low, release once the limit
+ * reaches the command. */
+static double modulated_limit(double limit, double command, double slip, double slip_before,
+                              double slip_high, double slip_low, double rate_down,
+                              double rate_up, double released, double h) {
+    const double got = limit < command ? limit : command;
+    if (slip > slip_high) {
+        if (slip < slip_before) return got;
+        return got - h * rate_down > 0.0 ? got - h * rate_down : 0.0;
+    }
+    if (limit >= command) return released;
+    if (slip > slip_low) return limit;
+    return limit + h * rate_up;
+}
+
+static double brake_full_front(const Bmw5Params *p) {
+    return 0.5 * 1.0 * p->brakes.max_torque * p->brakes.front_share;
+}
+
+static double brake_full_rear(const Bmw5Params *p) {
+    return 0.5 * 1.0 * p->brakes.max_torque * (1.0 - p->brakes.front_share);
+}
+
 static void ackermann(const Bmw5Params *p, double delta, double *dfl, double *dfr) {
     const double big_l = p->chassis.lf + p->chassis.lr;
     const double td = tan(delta);
@@ -78,6 +103,10 @@ void bmw5_reset(Bmw5State *s, const Bmw5Params *p, double x0, double y0, double 
     for (i = 0; i < 4; ++i) s->omega[i] = omega;
     s->delta = 0.0;
     s->ax = s->ay = s->ax_lt = s->ay_lt = 0.0;
+    s->brake_limit[0] = s->brake_limit[1] = brake_full_front(p);
+    s->brake_limit[2] = s->brake_limit[3] = brake_full_rear(p);
+    s->drive_limit = p->drivetrain.max_wheel_torque;
+    for (i = 0; i < 5; ++i) s->slip_before[i] = 0.0;
 }
 
 double bmw5_road_wheel_angle(const Bmw5State *s, const Bmw5Params *p) {
@@ -104,8 +133,8 @@ void bmw5_substep(Bmw5State *s, const Bmw5Params *p, double h, double steering_w
     double dcmd, ddelta, dfl, dfr, mh, dlong, dlat_f, dlat_r, omega_drive, drive;
     double drive_f, drive_r, brake_f, brake_r, drag_r, vyf, vyr, f_res, ax, ay, mz;
     double vx_new, vy_new, r_new, cyaw, syaw;
-    double loads[4], drives[4], frictions[4], vcx[4], vcy[4], cos_d[4], sin_d[4];
-    double fxb[4], fyb[4];
+    double loads[4], drives[4], frictions[4], brakes[4], full[4], vcx[4], vcy[4];
+    double cos_d[4], sin_d[4], vwx[4], vd[4], kappa[4], alpha[4], fxb[4], fyb[4];
     int i;
 
     /* steering actuator and Ackermann angles */
@@ -123,23 +152,7 @@ void bmw5_substep(Bmw5State *s, const Bmw5Params *p, double h, double steering_w
     loads[2] = fz0r + dlong - dlat_r;
     loads[3] = fz0r + dlong + dlat_r;
 
-    /* drive, brake and drag torques per wheel */
-    omega_drive = 0.5 * (s->omega[2] + s->omega[3]);
-    if (omega_drive < dtr->power_omega_min) omega_drive = dtr->power_omega_min;
-    drive = dtr->max_power / omega_drive;
-    if (drive > dtr->max_wheel_torque) drive = dtr->max_wheel_torque;
-    drive *= accel_pedal;
-    drive_f = 0.5 * drive * (1.0 - dtr->rear_drive_share);
-    drive_r = 0.5 * drive * dtr->rear_drive_share;
-    brake_f = 0.5 * brake_pedal * br->max_torque * br->front_share;
-    brake_r = 0.5 * brake_pedal * br->max_torque * (1.0 - br->front_share);
-    drag_r = 0.5 * dtr->drag_torque;
-    drives[0] = drives[1] = drive_f;
-    drives[2] = drives[3] = drive_r;
-    frictions[0] = frictions[1] = brake_f;
-    frictions[2] = frictions[3] = brake_r + drag_r;
-
-    /* contact-point velocities (body frame) and steer angles per wheel */
+    /* contact-point velocities (wheel frame) and slips per wheel, at the substep's start */
     vcx[0] = vx - 0.5 * tf * r;
     vcx[1] = vx + 0.5 * tf * r;
     vcx[2] = vx - 0.5 * tr * r;
@@ -154,22 +167,77 @@ void bmw5_substep(Bmw5State *s, const Bmw5Params *p, double h, double steering_w
     sin_d[1] = sin(dfr);
     cos_d[2] = cos_d[3] = 1.0;
     sin_d[2] = sin_d[3] = 0.0;
+    for (i = 0; i < 4; ++i) {
+        const double vwy = vcy[i] * cos_d[i] - vcx[i] * sin_d[i];
+        vwx[i] = vcx[i] * cos_d[i] + vcy[i] * sin_d[i];
+        vd[i] = fabs(vwx[i]) > vmin ? fabs(vwx[i]) : vmin;
+        kappa[i] = (rad * s->omega[i] - vwx[i]) / vd[i];
+        alpha[i] = atan(-vwy / vd[i]);
+    }
 
+    /* drive torque (pedal, torque and power limits) under the TCS limit */
+    omega_drive = 0.5 * (s->omega[2] + s->omega[3]);
+    if (omega_drive < dtr->power_omega_min) omega_drive = dtr->power_omega_min;
+    drive = dtr->max_power / omega_drive;
+    if (drive > dtr->max_wheel_torque) drive = dtr->max_wheel_torque;
+    drive *= accel_pedal;
+    if (p->tcs.enabled != 0.0) {
+        double drive_slip = -1.0;
+        if (dtr->rear_drive_share > 0.0) drive_slip = kappa[2] > kappa[3] ? kappa[2] : kappa[3];
+        if (dtr->rear_drive_share < 1.0) {
+            if (kappa[0] > drive_slip) drive_slip = kappa[0];
+            if (kappa[1] > drive_slip) drive_slip = kappa[1];
+        }
+        s->drive_limit = modulated_limit(
+            s->drive_limit, drive, drive_slip, s->slip_before[4], p->tcs.slip_cut,
+            p->tcs.slip_restore, p->tcs.cut_rate * dtr->max_wheel_torque,
+            p->tcs.restore_rate * dtr->max_wheel_torque, dtr->max_wheel_torque, h);
+        if (s->drive_limit < drive) drive = s->drive_limit;
+        s->slip_before[4] = drive_slip;
+    }
+    drive_f = 0.5 * drive * (1.0 - dtr->rear_drive_share);
+    drive_r = 0.5 * drive * dtr->rear_drive_share;
+
+    /* brake torques (pedal under the ABS limits) and driveline drag */
+    brake_f = 0.5 * brake_pedal * br->max_torque * br->front_share;
+    brake_r = 0.5 * brake_pedal * br->max_torque * (1.0 - br->front_share);
+    drag_r = 0.5 * dtr->drag_torque;
+    brakes[0] = brakes[1] = brake_f;
+    brakes[2] = brakes[3] = brake_r;
+    full[0] = full[1] = brake_full_front(p);
+    full[2] = full[3] = brake_full_rear(p);
+    for (i = 0; i < 4; ++i) {
+        double brake = brakes[i];
+        if (p->abs.enabled != 0.0) {
+            double limit = full[i];
+            if (fabs(vwx[i]) > p->abs.min_speed) {
+                limit = modulated_limit(s->brake_limit[i], brake, -kappa[i], s->slip_before[i],
+                                        p->abs.slip_dump, p->abs.slip_reapply,
+                                        p->abs.dump_rate * full[i],
+                                        p->abs.reapply_rate * full[i], full[i], h);
+            }
+            s->brake_limit[i] = limit;
+            s->slip_before[i] = -kappa[i];
+            if (limit < brake) brake = limit;
+        }
+        frictions[i] = i >= 2 ? brake + drag_r : brake;
+    }
+    drives[0] = drives[1] = drive_f;
+    drives[2] = drives[3] = drive_r;
+
+    /* tyre forces (body frame) and the wheel spins */
     for (i = 0; i < 4; ++i) {
         const double ci = cos_d[i], si = sin_d[i];
-        const double vwx = vcx[i] * ci + vcy[i] * si;
-        const double vwy = vcy[i] * ci - vcx[i] * si;
-        const double vd = fabs(vwx) > vmin ? fabs(vwx) : vmin;
         const double w = s->omega[i];
         const double aw = fabs(w) + eps;
         double fx, fy, kx, torque, jac;
-        tyre_forces(i < 2 ? &p->front_tyre : &p->rear_tyre, i < 2 ? fz0f : fz0r,
-                    (rad * w - vwx) / vd, atan(-vwy / vd), loads[i], &fx, &fy, &kx);
+        tyre_forces(i < 2 ? &p->front_tyre : &p->rear_tyre, i < 2 ? fz0f : fz0r, kappa[i],
+                    alpha[i], loads[i], &fx, &fy, &kx);
         fxb[i] = fx * ci - fy * si;
         fyb[i] = fx * si + fy * ci;
         /* linearly implicit Euler on the wheel spin (stiff at low speed) */
         torque = drives[i] - frictions[i] * w / aw - rad * fx;
-        jac = (rad * rad * kx / vd + frictions[i] * eps / (aw * aw)) / iw;
+        jac = (rad * rad * kx / vd[i] + frictions[i] * eps / (aw * aw)) / iw;
         s->omega[i] = w + h * (torque / iw) / (1.0 + h * jac);
     }
 

@@ -36,6 +36,14 @@ typedef struct {
 } Bmw5Brakes;
 
 typedef struct {
+    double enabled, slip_dump, slip_reapply, dump_rate, reapply_rate, min_speed;
+} Bmw5Abs;
+
+typedef struct {
+    double enabled, slip_cut, slip_restore, cut_rate, restore_rate;
+} Bmw5Tcs;
+
+typedef struct {
     double drag_coefficient, frontal_area, air_density, rolling_coefficient, rolling_speed_eps;
 } Bmw5Resistance;
 
@@ -51,16 +59,22 @@ typedef struct {
     Bmw5Wheel wheel;
     Bmw5Drivetrain drivetrain;
     Bmw5Brakes brakes;
+    Bmw5Abs abs;
+    Bmw5Tcs tcs;
     Bmw5Resistance resistance;
     Bmw5Body body;
 } Bmw5Params;
 
-/* Continuous states plus the accelerations of the last substep (outputs ax, ay). */
+/* Continuous states, the accelerations of the last substep (outputs ax, ay) and the ABS /
+ * TCS controller states (vehicle/twotrack_equations.py: modulated_limit). */
 typedef struct {
     double x, y, yaw, vx, vy, r;
     double omega[4]; /* FL, FR, RL, RR [rad/s] */
     double delta;    /* mean road-wheel angle of the steering actuator [rad] */
     double ax, ay, ax_lt, ay_lt;
+    double brake_limit[4]; /* ABS brake-torque limits FL, FR, RL, RR [N m] */
+    double drive_limit;    /* TCS drive-torque limit [N m] */
+    double slip_before[5]; /* channel slips one substep earlier: -kappa FL..RR, drive slip */
 } Bmw5State;
 
 /* Default parameter set (from the generated header). */

@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="bmw5_twotrack"
   guid="{6f1c2b7e-5a3d-4c1e-9b0a-3e5d7c2a9f41}"
-  description="BMW-5-like two-track vehicle: Magic Formula tyres, load transfer, Ackermann steering, RWD, 1 ms internal substeps"
+  description="BMW-5-like two-track vehicle: Magic Formula tyres, load transfer, Ackermann steering, RWD, ABS, traction control, 1 ms internal substeps"
   generationTool="frenet-mpc-testbench fmus.build"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
@@ -52,6 +52,8 @@
     <!-- 17 --><ScalarVariable name="mass" valueReference="110" causality="parameter" variability="tunable" initial="exact" description="total vehicle mass"><Real unit="kg" start="1564.0"/></ScalarVariable>
     <!-- 18 --><ScalarVariable name="steering_ratio" valueReference="111" causality="parameter" variability="tunable" initial="exact" description="steering-wheel to road-wheel ratio"><Real unit="1" start="13.0"/></ScalarVariable>
     <!-- 19 --><ScalarVariable name="mu" valueReference="112" causality="parameter" variability="tunable" initial="exact" description="tyre friction scaling (both axles)"><Real unit="1" start="1.0"/></ScalarVariable>
+    <!-- 20 --><ScalarVariable name="abs" valueReference="113" causality="parameter" variability="tunable" initial="exact" description="ABS: 1 on, 0 off (unmodulated brakes)"><Real unit="1" min="0.0" max="1.0" start="1.0"/></ScalarVariable>
+    <!-- 21 --><ScalarVariable name="tcs" valueReference="114" causality="parameter" variability="tunable" initial="exact" description="traction control: 1 on, 0 off (unlimited drive torque)"><Real unit="1" min="0.0" max="1.0" start="1.0"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

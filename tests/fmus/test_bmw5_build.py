@@ -21,7 +21,7 @@ def test_fmu_validates_without_problems(bmw_fmu):
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["yaw_rate"] == "rad/s" and units["ay"] == "m/s2" and units["mass"] == "kg"
     tunable = {v.name for v in md.modelVariables if v.variability == "tunable"}
-    assert tunable == {"mass", "steering_ratio", "mu"}
+    assert tunable == {"mass", "steering_ratio", "mu", "abs", "tcs"}
 
 
 def test_standalone_simulation_matches_python_model(bmw_fmu):
