@@ -107,6 +107,15 @@ class TwoTrackVehicle:
         return tuple(self._s[eq.OMEGA : eq.OMEGA + 4].tolist())  # type: ignore[return-value]
 
     @property
+    def wheel_slips(self) -> tuple[float, float, float, float]:
+        """Longitudinal slips kappa FL, FR, RL, RR [-] (negative when braking)."""
+        dfl, dfr = eq.ackermann(self._constants, float(self._s[eq.DELTA]))
+        cos_d = (math.cos(dfl), math.cos(dfr), 1.0, 1.0)
+        sin_d = (math.sin(dfl), math.sin(dfr), 0.0, 0.0)
+        kappa = eq.wheel_slips(self._s, self._constants, cos_d, sin_d)[2]
+        return tuple(kappa.tolist())  # type: ignore[return-value]
+
+    @property
     def brake_limits(self) -> tuple[float, float, float, float]:
         """ABS brake-torque limits FL, FR, RL, RR [N m] (the full-pedal torque when
         released)."""

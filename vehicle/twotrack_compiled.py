@@ -14,7 +14,7 @@ from numba.extending import register_jitable
 
 from vehicle import twotrack_equations as eq
 
-for _function in (eq.tyre_forces, eq.modulated_limit, eq.ackermann, eq.substep):
+for _function in (eq.tyre_forces, eq.modulated_limit, eq.ackermann, eq.wheel_slips, eq.substep):
     register_jitable(_function)
 
 advance = numba.njit(cache=True, error_model="numpy")(eq.advance)

@@ -342,12 +342,38 @@ def advance(
         substep(s, c, rest, swa, acc, brk)
 
 
+def wheel_slips(
+    s: np.ndarray, c: ModelConstants, cos_d: tuple[float, float, float, float],
+    sin_d: tuple[float, float, float, float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per wheel FL, FR, RL, RR, with the wheels' steer angles given by their cosines and
+    sines: the contact-point velocity along the wheel vwx [m/s], the slip denominator
+    v_d = max(|vwx|, v_min) [m/s], the longitudinal slip kappa [-] and the slip angle
+    alpha [rad]."""
+    vx, vy, r = s[VX], s[VY], s[YAW_RATE]
+    tf, tr = c.track_front, c.track_rear
+    vcx = (vx - 0.5 * tf * r, vx + 0.5 * tf * r, vx - 0.5 * tr * r, vx + 0.5 * tr * r)
+    vyf, vyr = vy + c.lf * r, vy - c.lr * r
+    vcy = (vyf, vyf, vyr, vyr)
+    vwx = np.empty(4)
+    vd = np.empty(4)
+    kappa = np.empty(4)
+    alpha = np.empty(4)
+    for i in range(4):
+        vwx[i] = vcx[i] * cos_d[i] + vcy[i] * sin_d[i]
+        vwy = vcy[i] * cos_d[i] - vcx[i] * sin_d[i]
+        vd[i] = max(abs(vwx[i]), c.slip_speed_min)
+        kappa[i] = (c.radius * s[OMEGA + i] - vwx[i]) / vd[i]
+        alpha[i] = math.atan(-vwy / vd[i])
+    return vwx, vd, kappa, alpha
+
+
 def substep(s: np.ndarray, c: ModelConstants, h: float, swa: float, acc: float,
             brk: float) -> None:  # fmt: skip
     """One integration substep of length ``h`` [s] with the inputs held (see the module
     docstring for the equations)."""
     big_l, lf, lr, tf, tr = c.wheelbase, c.lf, c.lr, c.track_front, c.track_rear
-    rad, iw, vmin, eps = c.radius, c.wheel_inertia, c.slip_speed_min, c.friction_omega_eps
+    rad, iw, eps = c.radius, c.wheel_inertia, c.friction_omega_eps
     vx, vy, r, delta = s[VX], s[VY], s[YAW_RATE], s[DELTA]
 
     # steering actuator and Ackermann angles
@@ -367,21 +393,9 @@ def substep(s: np.ndarray, c: ModelConstants, h: float, swa: float, acc: float,
              fzr + dlong - dlat_r, fzr + dlong + dlat_r)  # fmt: skip
 
     # contact-point velocities (wheel frame) and slips per wheel, at the substep's start
-    vcx = (vx - 0.5 * tf * r, vx + 0.5 * tf * r, vx - 0.5 * tr * r, vx + 0.5 * tr * r)
-    vyf, vyr = vy + lf * r, vy - lr * r
-    vcy = (vyf, vyf, vyr, vyr)
     cos_d = (math.cos(dfl), math.cos(dfr), 1.0, 1.0)
     sin_d = (math.sin(dfl), math.sin(dfr), 0.0, 0.0)
-    vwx = np.empty(4)
-    vd = np.empty(4)
-    kappa = np.empty(4)
-    alpha = np.empty(4)
-    for i in range(4):
-        vwx[i] = vcx[i] * cos_d[i] + vcy[i] * sin_d[i]
-        vwy = vcy[i] * cos_d[i] - vcx[i] * sin_d[i]
-        vd[i] = max(abs(vwx[i]), vmin)
-        kappa[i] = (rad * s[OMEGA + i] - vwx[i]) / vd[i]
-        alpha[i] = math.atan(-vwy / vd[i])
+    vwx, vd, kappa, alpha = wheel_slips(s, c, cos_d, sin_d)
 
     # drive torque (pedal, torque and power limits) under the TCS limit
     omega_drive = max(0.5 * (s[OMEGA + 2] + s[OMEGA + 3]), c.power_omega_min)
