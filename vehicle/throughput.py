@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import statistics
 import time
 
 from vehicle.interface import InitialState, Vehicle, VehicleInputs
@@ -22,3 +23,25 @@ def steps_per_second(vehicle: Vehicle, sim_seconds: float, dt: float = 0.01) -> 
     for k in range(1, n + 1):
         vehicle.step(k * dt, _MILD)
     return n / (time.perf_counter() - start)
+
+
+def interleaved_medians(
+    vehicles: dict[str, Vehicle], sim_seconds: float, repeats: int, dt: float = 0.01
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Time each vehicle ``repeats`` times in turn (one warm-up run each first, which also
+    compiles a Numba model), so that a noisy machine slows all alike. Returns the median
+    steps per second of each, and the median per-round ratio of each to the first one."""
+    if repeats < 1:
+        raise ValueError(f"repeats is {repeats!r}; expected >= 1")
+    names = list(vehicles)
+    for vehicle in vehicles.values():
+        steps_per_second(vehicle, min(sim_seconds, 0.5), dt)
+    rates: dict[str, list[float]] = {name: [] for name in names}
+    for _ in range(repeats):
+        for name in names:
+            rates[name].append(steps_per_second(vehicles[name], sim_seconds, dt))
+    first = rates[names[0]]
+    medians = {name: statistics.median(r) for name, r in rates.items()}
+    ratios = {name: statistics.median(a / b for a, b in zip(r, first, strict=True))
+              for name, r in rates.items()}  # fmt: skip
+    return medians, ratios
