@@ -1,6 +1,9 @@
 """Two-track model: ISO-style manoeuvres, longitudinal plausibility, robustness, errors."""
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,3 +201,14 @@ def test_geometry_matches_body_dimensions():
     assert g.width == 1.868
     assert g.wheelbase == pytest.approx(BMW5.chassis.lf + BMW5.chassis.lr)
     assert g.cg_to_front_axle == BMW5.chassis.lf
+
+
+def test_fmu_runs_do_not_load_numba():
+    """Start-up: Numba (0.3 s to import) loads only when a Python vehicle is made."""
+    code = ("import sys; from vehicle.factory import make_vehicle; "
+            "make_vehicle('twotrack-fmu').close(); print('numba' in sys.modules); "
+            "make_vehicle('twotrack'); print('numba' in sys.modules)")  # fmt: skip
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, check=True).stdout.split()  # fmt: skip
+    assert out == ["False", "True"]
