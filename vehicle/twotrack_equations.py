@@ -2,8 +2,8 @@
 
 States: world pose (x, y, yaw), body velocities (vx, vy, yaw rate r), four wheel spin
 speeds, the mean road-wheel angle delta (steering actuator state), the two accelerations
-ax_lt, ay_lt used for load transfer, the four ABS brake-torque limits and the TCS drive
-torque limit.
+ax_lt, ay_lt used for load transfer, and the ABS / TCS controller states: four brake-torque
+limits, the drive-torque limit and the five channels' slips one substep earlier.
 
 Equations (body frame at the CoG, x forward, y left; wheel i at (x_i, y_i)):
 
