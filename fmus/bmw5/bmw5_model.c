@@ -19,7 +19,8 @@ Bmw5Params bmw5_default_params(void) {
 
 static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-/* Combined-slip Magic Formula forces of one tyre with nominal load fz0 (vehicle/tyre.py). */
+/* Combined-slip Magic Formula forces of one tyre with nominal load fz0 (tyre_forces in
+ * vehicle/twotrack_equations.py). */
 static void tyre_forces(const Bmw5Tyre *t, double fz0, double kappa, double alpha, double fz,
                         double *fx_out, double *fy_out, double *slope_out) {
     double dfz, cx, dx, bx, bk, phx, thx, fx0, dphx, dfx0, cy, dy, ky, by, ba, fy0;
