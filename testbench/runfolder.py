@@ -10,7 +10,9 @@ Files:
 * ``plan_times.csv``: one row per planning cycle, columns :data:`PLAN_TIMES_COLUMNS`
   (measured stage times [s] and the plan status).
 * ``plans.npz``: one snapshot per planning cycle (:class:`PlanSnapshot`), stored as flat
-  arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``.
+  arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``
+  (``path_dl`` / ``path_ddl`` are missing in run folders written before they were added and
+  read back empty).
 
 This module writes and reads them; it knows nothing of how they are produced.
 """
@@ -52,8 +54,9 @@ RUN_STATUSES = ("completed", "collision", "aborted")
 
 _SNAPSHOT_ARRAYS = (
     "grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s", "corridor_lmin",
-    "corridor_lmax", "path_s", "path_l", "obstacles",
+    "corridor_lmax", "path_s", "path_l", "path_dl", "path_ddl", "obstacles",
 )
+_ADDED_ARRAYS = ("path_dl", "path_ddl")  # absent from older plans.npz files
 
 
 class RunFolderError(ValueError):
@@ -66,6 +69,7 @@ class PlanSnapshot:
 
     ``obstacles`` has one row per target: s, l, length, width, vs, vl (Frenet, at cycle start).
     Arrays are empty where the planner produced no such stage (e.g. baseline has no grid).
+    ``path_dl`` and ``path_ddl`` are the refined path's l' and l'' at its stations.
     """
 
     t: float
@@ -82,6 +86,8 @@ class PlanSnapshot:
     corridor_lmax: FloatArray
     path_s: FloatArray
     path_l: FloatArray
+    path_dl: FloatArray
+    path_ddl: FloatArray
     obstacles: FloatArray
 
     @staticmethod
@@ -100,7 +106,8 @@ class PlanSnapshot:
             corridor_s=corr.s if corr is not None else empty,
             corridor_lmin=corr.l_min if corr is not None else empty,
             corridor_lmax=corr.l_max if corr is not None else empty,
-            path_s=plan.path.s, path_l=plan.path.l,
+            path_s=plan.path.s, path_l=plan.path.l, path_dl=plan.path.dl,
+            path_ddl=plan.path.ddl,
             obstacles=np.asarray(obstacles, dtype=float).reshape(-1, 6),
         )
 
@@ -130,12 +137,18 @@ def read_plans(path: Path) -> list[PlanSnapshot]:
                 PlanSnapshot(
                     t=float(data["t"][k]), status=str(data["status"][k]),
                     ego_s=float(data["ego_s"][k]), ego_l=float(data["ego_l"][k]),
-                    **{name: data[f"c{k}_{name}"] for name in _SNAPSHOT_ARRAYS},
+                    **{name: _array(data, f"c{k}_{name}", name in _ADDED_ARRAYS)
+                       for name in _SNAPSHOT_ARRAYS},
                 )
                 for k in range(n)
             ]
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise RunFolderError(f"{path}: unreadable or truncated plans file ({exc})") from exc
+
+
+def _array(data: Any, key: str, optional: bool) -> np.ndarray:
+    """``data[key]``; an empty array for a missing ``optional`` key (KeyError otherwise)."""
+    return data[key] if key in data or not optional else np.zeros(0)
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:

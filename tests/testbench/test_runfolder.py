@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from testbench.runfolder import RunFolderError, read_csv, write_csv
+from testbench.runfolder import (
+    PlanSnapshot,
+    RunFolderError,
+    read_csv,
+    read_plans,
+    write_csv,
+    write_plans,
+)
 
 COLUMNS = ("t", "x", "id")
 
@@ -49,3 +56,38 @@ def test_missing_column_is_named(tmp_path):
     _write(path)
     with pytest.raises(RunFolderError, match=r"columns yaw missing"):
         read_csv(path, ("t", "yaw"))
+
+
+def _plan_with_path():
+    from planner.records import Plan, PlanStatus, RefinedPath, StageTimes
+
+    s = np.linspace(10.0, 110.0, 21)
+    path = RefinedPath(s=s, l=0.01 * s, dl=np.full_like(s, 0.01), ddl=np.sin(s) * 1e-3,
+                       dddl=np.zeros_like(s))
+    return Plan(planner="proposed", status=PlanStatus.OK, message="", grid=None, rough=None,
+                corridor=None, path=path, times=StageTimes())
+
+
+def test_plans_keep_the_refined_path_derivatives(tmp_path):
+    plan = _plan_with_path()
+    snap = PlanSnapshot.from_plan(0.1, 10.0, 0.0, plan, np.zeros((0, 6)))
+    write_plans(tmp_path / "plans.npz", [snap])
+    (back,) = read_plans(tmp_path / "plans.npz")
+    np.testing.assert_array_equal(back.path_dl, plan.path.dl)
+    np.testing.assert_array_equal(back.path_ddl, plan.path.ddl)
+
+
+def test_plans_written_before_the_derivatives_read_them_empty(tmp_path):
+    snap = PlanSnapshot.from_plan(0.1, 10.0, 0.0, _plan_with_path(), np.zeros((0, 6)))
+    write_plans(tmp_path / "new.npz", [snap])
+    with np.load(tmp_path / "new.npz") as data:
+        old = {k: data[k] for k in data.files if not k.endswith(("_path_dl", "_path_ddl"))}
+    np.savez_compressed(tmp_path / "old.npz", **old)
+    (back,) = read_plans(tmp_path / "old.npz")
+    assert back.path_dl.size == 0 and back.path_ddl.size == 0
+    np.testing.assert_array_equal(back.path_l, snap.path_l)
+    # a required array missing is still an error naming the file
+    del old["c0_path_l"]
+    np.savez_compressed(tmp_path / "broken.npz", **old)
+    with pytest.raises(RunFolderError, match=r"broken\.npz: unreadable"):
+        read_plans(tmp_path / "broken.npz")
