@@ -12,17 +12,39 @@
   where there is no earlier plan, it is 0). It is not zero by construction: the proposed
   planner starts a new plan from the previous plan's state (stitching), not from the ego.
 
+* The planned paths' own quality (:mod:`testbench.path_quality`): per planning cycle the
+  refined path's max |l''|, sign changes of l'' per 100 m, implied lateral acceleration and
+  jerk over its first 100 m, and the plan-to-plan difference over the 30 m ahead of the ego
+  (from the second cycle on); each as ``<name>_p50``, ``_p95`` and ``_max`` over the cycles
+  (:data:`PATH_METRICS`). Every cycle counts, fallback and blocked ones too: their paths are
+  what the driver follows. ``blocked_cycles`` and ``fallback_cycles`` count those.
+* ``ttc_min_s``, ``thw_min_s``: :mod:`testbench.criticality` (CommonRoad-CriMe's TTC and
+  THW to the nearest target ahead in the ego's path).
+
+A metric with no value (no planning cycle, no target ever ahead) is ``None``, written as
+``null``: run.json stays strict JSON (no NaN or Infinity).
+
 Wall-clock measurements are listed in :data:`TIMING_METRICS`: everything else is a function
 of the scenario and seed only, identical run to run.
+
+The module imports only NumPy and the records it reads: SciPy's signal package is loaded when
+the jerk is first computed (it costs about a second of start-up).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.signal import butter, filtfilt
+from typing import TYPE_CHECKING
 
-from planner.records import FloatArray
-from testbench.cosim import SimResult
+import numpy as np
+
+from planner.records import FloatArray, PlanStatus
+from testbench import path_quality
+from testbench.criticality import criticality
+
+if TYPE_CHECKING:
+    from testbench.cosim import SimResult
+    from testbench.road import Road
+    from vehicle.interface import VehicleGeometry
 
 JERK_CUTOFF_HZ = 5.0
 MIN_CURVATURE_SPEED = 1.0  # [m/s]
@@ -30,12 +52,25 @@ TIMING_METRICS: tuple[str, ...] = (
     "plan_time_mean_s", "plan_time_median_s", "plan_time_p95_s", "plan_time_total_s",
     "wall_time_s", "real_time_factor",
 )
+_PER_PLAN: dict[str, str] = {  # run.json name -> field of path_quality.PathFigures
+    "path_ddl_max": "ddl_max",
+    "path_ddl_sign_changes_per_100m": "ddl_sign_changes_per_100m",
+    "path_implied_ay": "implied_ay",
+    "path_implied_jerk": "implied_jerk",
+}
+PATH_FIGURES: tuple[str, ...] = (*_PER_PLAN, "plan_to_plan_30m_m")
+STATISTICS: tuple[str, ...] = ("p50", "p95", "max")
+PATH_METRICS: tuple[str, ...] = tuple(f"{f}_{q}" for f in PATH_FIGURES for q in STATISTICS)
+
+Metrics = dict[str, float | int | None]
 
 
 def lateral_jerk(t: FloatArray, ay: FloatArray) -> FloatArray:
     """d(ay)/dt after zero-phase low-pass filtering (see module docstring)."""
     if len(t) < 3:
         return np.zeros_like(ay)
+    from scipy.signal import butter, filtfilt  # heavy; see the module docstring
+
     fs = 1.0 / float(np.median(np.diff(t)))
     b, a = butter(2, min(JERK_CUTOFF_HZ / (0.5 * fs), 0.99))
     filtered = filtfilt(b, a, ay, padlen=min(3 * max(len(a), len(b)), len(ay) - 1))
@@ -54,14 +89,52 @@ def _extremes(name: str, values: FloatArray) -> dict[str, float]:
     return {f"{name}_max": float(np.max(values)), f"{name}_min": float(np.min(values))}
 
 
-def compute(result: SimResult) -> dict[str, float | int]:
-    """All metrics of ``result`` (the REQUIRED_METRICS of the run folder and extras)."""
+def statistics(name: str, values: list[float]) -> Metrics:
+    """``<name>_p50``, ``_p95`` and ``_max`` of ``values`` (None for each when empty)."""
+    if not values:
+        return {f"{name}_{q}": None for q in STATISTICS}
+    x = np.asarray(values, dtype=float)
+    return {f"{name}_p50": float(np.median(x)), f"{name}_p95": float(np.percentile(x, 95)),
+            f"{name}_max": float(np.max(x))}
+
+
+def path_metrics(result: SimResult, road: Road) -> Metrics:
+    """The planned paths' quality over the run's planning cycles (module docstring)."""
+    log = result.log
+    values: dict[str, list[float]] = {name: [] for name in PATH_FIGURES}
+    cycles = result.cycles if log["t"].size else []
+    previous = None
+    for cycle in cycles:
+        path = cycle.plan.path
+        row = min(int(np.searchsorted(log["t"], cycle.t)), log["t"].size - 1)
+        ref = road.reference(path.s)
+        figures = path_quality.path_figures(path, float(np.hypot(log["vx"][row], log["vy"][row])),
+                                            ref.kappa, ref.dkappa)
+        for name, field in _PER_PLAN.items():
+            values[name].append(getattr(figures, field))
+        jump = None if previous is None else path_quality.plan_to_plan(
+            previous, path, float(log["s"][row]))
+        if jump is not None:
+            values["plan_to_plan_30m_m"].append(jump)
+        previous = path
+    statuses = [cycle.plan.status for cycle in result.cycles]
+    metrics: Metrics = {}
+    for name, series in values.items():
+        metrics.update(statistics(name, series))
+    metrics["blocked_cycles"] = statuses.count(PlanStatus.BLOCKED)
+    metrics["fallback_cycles"] = statuses.count(PlanStatus.FALLBACK)
+    return metrics
+
+
+def compute(result: SimResult, road: Road, geometry: VehicleGeometry) -> Metrics:
+    """All metrics of ``result``, a run on ``road`` with an ego of ``geometry`` (the
+    REQUIRED_METRICS of the run folder and extras)."""
     log = result.log
     derived = derived_columns(result)
     jerk, curvature = derived["jerk_y"], derived["curvature"]
     walls = np.array([c.wall for c in result.cycles], dtype=float)
     tracking = np.abs(log["tracking_error"])
-    metrics: dict[str, float | int] = {
+    metrics: Metrics = {
         **_extremes("lat_acc", log["ay"]),
         **_extremes("jerk", jerk),
         **_extremes("curvature", curvature),
@@ -79,6 +152,8 @@ def compute(result: SimResult) -> dict[str, float | int]:
         "tracking_error_median_m": float(np.median(tracking)) if tracking.size else 0.0,
         "tracking_error_max_m": float(np.max(tracking)) if tracking.size else 0.0,
         "gap_keeping_fraction": float(np.mean(log["gap_mode"])) if tracking.size else 0.0,
+        **path_metrics(result, road),
+        **criticality(result, road, geometry),
     }
     return metrics
 

@@ -90,7 +90,7 @@ def execute(
     """Simulate and write the run folder ``out_dir`` (created if needed)."""
     planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
-    metrics = run_metrics.compute(result)
+    metrics = run_metrics.compute(result, scenario.road(), vehicle.geometry)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / RUN_JSON, {
         "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,

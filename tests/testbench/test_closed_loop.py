@@ -1,12 +1,13 @@
 """Short closed-loop runs (18 s of scenario 1's situation) with each vehicle kind."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from testbench import scenario as sc_mod
-from testbench.metrics import TIMING_METRICS
+from testbench.metrics import PATH_FIGURES, TIMING_METRICS
 from testbench.run import execute
 from testbench.runfolder import REQUIRED_METRICS, load_run
 from vehicle.factory import make_vehicle
@@ -63,6 +64,30 @@ def test_overtakes_without_collision(short_scenario, tmp_path, kind, controller)
     assert m["tracking_error_max_m"] < 0.5
     assert m["tracking_error_median_m"] > 0.0  # measured before each replan: not trivially 0
     assert len(run.plans) == 181  # cycles at t = 0, 0.1, ..., 18 s
+    assert all(p.path_ddl.size == p.path_s.size for p in run.plans)  # l'' stored per station
+    _check_path_and_criticality_metrics(tmp_path / kind)
+
+
+def _no_constants(name):
+    raise ValueError(f"run.json holds {name}; expected strict JSON")
+
+
+def _check_path_and_criticality_metrics(run_dir: Path) -> None:
+    m = json.loads((run_dir / "run.json").read_text(), parse_constant=_no_constants)["metrics"]
+    for name in PATH_FIGURES:
+        assert m[f"{name}_p50"] <= m[f"{name}_p95"] <= m[f"{name}_max"], name
+    assert m["blocked_cycles"] == 0 and 0 <= m["fallback_cycles"] <= m["plan_cycles"]
+    # the lane change bends the plans: l'' of a few 1e-3 1/m, about 1 m/s² at 30 m/s
+    assert 1e-3 < m["path_ddl_max_max"] < 0.05
+    assert 0.3 < m["path_implied_ay_max"] < 50.0
+    # TTC / THW to TG1 at t = 0, by hand: front of the ego to the rear of TG1, constant
+    # speeds; the gap closes for seconds before the lane change, so the minima are smaller
+    run = load_run(run_dir)
+    front = run.info["config"]["vehicle"]["geometry"]["cg_to_front"]
+    gap0 = run.targets["s"][0] - run.targets["length"][0] / 2 - run.timeseries["s"][0] - front
+    v_ego, v_target = run.timeseries["vx"][0], (90.0 / 3.6)
+    assert 0.0 < m["ttc_min_s"] < gap0 / (v_ego - v_target)
+    assert 0.0 < m["thw_min_s"] < gap0 / v_ego
 
 
 @pytest.mark.slow

@@ -26,7 +26,7 @@ def _simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str):
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner(planner_kind, sc, vehicle.geometry)
     try:
-        return sc, CoSimulation(sc, planner, vehicle, controller).run()
+        return sc, CoSimulation(sc, planner, vehicle, controller).run(), vehicle.geometry
     finally:
         vehicle.close()
 
@@ -42,11 +42,11 @@ COMBINATIONS = [
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "planner_kind", "controller", "vehicle_kind"), COMBINATIONS)
 def test_scenario_is_driven_safely(name, planner_kind, controller, vehicle_kind):
-    sc, result = _simulate(name, planner_kind, controller, vehicle_kind)
+    sc, result, geometry = _simulate(name, planner_kind, controller, vehicle_kind)
     assert result.status == "completed", result.message
     assert result.collisions == 0
     assert result.min_gap > 1.0  # [m] never closer than 1 m to any target footprint
-    m = run_metrics.compute(result)
+    m = run_metrics.compute(result, sc.road(), geometry)
     assert m["tracking_error_median_m"] < 0.2
     assert m["tracking_error_max_m"] < 0.5
 
@@ -65,7 +65,7 @@ def test_scenario_is_driven_safely(name, planner_kind, controller, vehicle_kind)
 def test_scenario3_cut_in_forces_a_replan():
     """TG4 cuts into the middle lane while the ego overtakes TG3: the plans made just before
     the cut-in end in the middle lane, the ones made just after it end in the left lane."""
-    sc, result = _simulate("scenario3", "proposed", "stanley", "twotrack-fmu")
+    sc, result, _ = _simulate("scenario3", "proposed", "stanley", "twotrack-fmu")
     assert result.status == "completed", result.message
     ids = [t.id for t in sc.targets]
     tg4_l = result.target_log[:, ids.index("TG4"), TL]
