@@ -4,8 +4,12 @@
 Layout of ``out_dir``::
 
     report.pdf  table2.csv  table2.md
-    <scenario>/lat_acc_jerk.png  curvature_steering.png  birdseye.png  compute_time.png
-    <scenario>/snapshot_<planner>.png  animation_<planner>.gif (.mp4 when ffmpeg exists)
+    <group>/lat_acc_jerk.png  curvature_steering.png  birdseye.png  compute_time.png
+    <group>/snapshot_<planner>.png  path_profile.png
+    <group>/animation_<planner>.gif (.mp4 when ffmpeg exists)
+
+where ``<group>`` is ``<scenario>`` when all runs have the same driver, else
+``<scenario>/<controller>`` (one folder per scenario and driver, both planners in each).
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from pathlib import Path
 
 from reports.animation import animate_run
 from reports.figures import save_png
+from reports.path_profile import path_profile_figure
 from reports.pdf import write_pdf
 from reports.runs import ScenarioGroup, group_by_scenario, load_report_run, safe_name
 from reports.snapshot import snapshot_figure
@@ -33,17 +38,27 @@ def _group_figures(
             figures.append(NamedFigure(f"snapshot_{safe_name(run.planner)}", snapshot))
         else:
             notes.append(f"{run.data.path}: plans.npz holds no cycle; snapshot figure skipped")
+    profile = path_profile_figure(group, instants)
+    if profile is None:
+        notes.append(f"{group.title}: no plans.npz with l' and l''; path-profile figure "
+                     "skipped")
+    else:
+        figures.append(NamedFigure("path_profile", profile))
     return figures, notes
 
 
 def _folders(groups: list[ScenarioGroup], out_dir: Path) -> list[Path]:
-    """One output folder per group, named by its scenario (suffixed if two names collide)."""
+    """One output folder per group, named by its scenario (suffixed if two names collide),
+    with a subfolder per driver when the groups have more than one."""
+    by_driver = len({group.controller for group in groups}) > 1
     folders: list[Path] = []
     for group in groups:
-        folder, k = out_dir / group.slug, 1
+        base = out_dir / group.slug / safe_name(group.controller) if by_driver else (
+            out_dir / group.slug)
+        folder, k = base, 1
         while folder in folders:
             k += 1
-            folder = out_dir / f"{group.slug}_{k}"
+            folder = base.with_name(f"{base.name}_{k}")
         folders.append(folder)
     return folders
 

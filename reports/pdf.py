@@ -126,7 +126,7 @@ def summary_lines(groups: list[ScenarioGroup], notes: list[str]) -> list[str]:
     runs = [run for group in groups for run in group.runs]
     lines = ["Key configuration", "", "Scenario:"]
     for group in groups:
-        lines += _shared(group.scenario, {r.planner: _scenario_config(r) for r in group.runs})
+        lines += _shared(group.title, {r.planner: _scenario_config(r) for r in group.runs})
     lines += ["", "Planner:"]
     for planner in dict.fromkeys(run.planner for run in runs):
         lines += _shared(planner, {r.scenario: _planner_config(r)

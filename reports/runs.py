@@ -25,6 +25,9 @@ from testbench.runfolder import (
 PLANNER_ORDER = ("proposed", "baseline")
 """Planners in the order they are drawn and tabulated; others follow alphabetically."""
 
+CONTROLLER_ORDER = ("pure-pursuit", "stanley")
+"""Drivers in the order they are grouped and tabulated; others follow alphabetically."""
+
 DEFAULT_EGO_SIZE = (4.936, 1.868)
 """Ego length and width [m] when run.json's config does not give them: BMW 5 Series G30."""
 
@@ -51,6 +54,11 @@ class ReportRun:
         return str(self.data.info["planner"])
 
     @property
+    def controller(self) -> str:
+        """run.json's ``controller`` (the driver)."""
+        return str(self.data.info["controller"])
+
+    @property
     def metrics(self) -> dict[str, Any]:
         """run.json's ``metrics``."""
         return self.data.info["metrics"]
@@ -69,15 +77,22 @@ class ReportRun:
 
 @dataclass(frozen=True, eq=False)
 class ScenarioGroup:
-    """All runs of one scenario, one per planner, in :data:`PLANNER_ORDER`."""
+    """All runs of one scenario with one driver (``controller``), one per planner, in
+    :data:`PLANNER_ORDER`."""
 
     scenario: str
+    controller: str
     runs: tuple[ReportRun, ...]
 
     @property
     def slug(self) -> str:
         """A file-name-safe form of the scenario (the stem of a TOML path)."""
         return safe_name(Path(self.scenario).stem)
+
+    @property
+    def title(self) -> str:
+        """Scenario and driver, as figure titles name the group."""
+        return f"{self.scenario}, {self.controller} driver"
 
 
 def safe_name(text: str) -> str:
@@ -114,32 +129,38 @@ def _require_numeric(path: Path, table: dict[str, np.ndarray], columns: tuple[st
             )
 
 
-def _planner_rank(planner: str) -> tuple[int, str]:
-    rank = PLANNER_ORDER.index(planner) if planner in PLANNER_ORDER else len(PLANNER_ORDER)
-    return rank, planner
+def rank(name: str, order: tuple[str, ...]) -> tuple[int, str]:
+    """Sort key: position of ``name`` in ``order``, names not in it after, alphabetically."""
+    return (order.index(name) if name in order else len(order)), name
 
 
 def group_by_scenario(runs: list[ReportRun]) -> list[ScenarioGroup]:
-    """Group runs by scenario (in order of first appearance), planners in a fixed order.
+    """Group runs by scenario (in order of first appearance) and driver
+    (:data:`CONTROLLER_ORDER`), planners in :data:`PLANNER_ORDER`.
 
-    Raises ValueError when two runs share scenario and planner (their lines could not be told
-    apart in the overlaid figures).
+    Raises ValueError when two runs share scenario, driver and planner (their lines could not
+    be told apart in the overlaid figures).
     """
-    by_scenario: dict[str, list[ReportRun]] = {}
+    by_key: dict[tuple[str, str], list[ReportRun]] = {}
     for run in runs:
-        by_scenario.setdefault(run.scenario, []).append(run)
+        by_key.setdefault((run.scenario, run.controller), []).append(run)
+    scenarios = list(dict.fromkeys(run.scenario for run in runs))
+    keys = sorted(by_key, key=lambda k: (scenarios.index(k[0]), rank(k[1], CONTROLLER_ORDER)))
     groups = []
-    for scenario, members in by_scenario.items():
+    for scenario, controller in keys:
+        members = by_key[(scenario, controller)]
         seen: dict[str, Path] = {}
         for run in members:
             if run.planner in seen:
                 raise ValueError(
                     f"runs {seen[run.planner]} and {run.data.path} both hold scenario "
-                    f"{scenario!r} with planner {run.planner!r}; expected one run per planner"
+                    f"{scenario!r} with planner {run.planner!r} and driver {controller!r}; "
+                    "expected one run per planner for each scenario and driver"
                 )
             seen[run.planner] = run.data.path
-        ordered = sorted(members, key=lambda r: _planner_rank(r.planner))
-        groups.append(ScenarioGroup(scenario=scenario, runs=tuple(ordered)))
+        ordered = sorted(members, key=lambda r: rank(r.planner, PLANNER_ORDER))
+        groups.append(ScenarioGroup(scenario=scenario, controller=controller,
+                                    runs=tuple(ordered)))
     return groups
 
 

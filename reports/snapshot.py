@@ -34,8 +34,10 @@ def snapshot_figsize(count: int) -> tuple[float, float]:
 
 
 def _lateral_reach(snap: PlanSnapshot) -> float:
-    """Largest |l - ego_l| of the rough path (or the refined path when there is none)."""
-    l = snap.rough_l if len(snap.rough_l) else snap.path_l
+    """Largest |l - ego_l| of the refined path. (Not the rough path: the proposed planner's
+    grid reaches some 300 m ahead, so its rough path leaves the lane from the first cycle on,
+    long before the refined path, which both planners have, begins the lane change.)"""
+    l = snap.path_l
     return float(np.max(np.abs(l - snap.ego_l))) if len(l) else 0.0
 
 
@@ -115,5 +117,6 @@ def snapshot_figure(run: ReportRun, instants: list[float] | None = None) -> Figu
     for ax, when in zip(axes, chosen, strict=True):
         draw_snapshot(ax, plans[nearest_index(times, when)], run)
     axes[0].legend(loc="upper left", fontsize="x-small", ncols=4)
-    fig.suptitle(f"{run.scenario}: planning snapshots, {planner_style(run.planner).label}")
+    fig.suptitle(f"{run.scenario}, {run.controller} driver: planning snapshots, "
+                 f"{planner_style(run.planner).label}")
     return fig

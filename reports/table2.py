@@ -1,7 +1,12 @@
 """The paper's Table 2: our run.json metrics beside the published values, as CSV and Markdown.
 
 Every number in the "ours" column is copied unchanged from the run.json metric named in the
-row's ``metric`` field; the "paper" column comes from :mod:`reports.paper_values`.
+row's ``metric`` field; the "paper" column comes from :mod:`reports.paper_values`. The
+paper's features (:data:`FEATURES`) are followed by ours alone (:data:`EXTRA_FEATURES`): the
+planned paths' own quality, criticality and the fallback / blocked cycles.
+
+The CSV has one row per number, with the run's driver (``controller``); the Markdown and PDF
+tables put the drivers side by side, one "ours" column each (:data:`CONTROLLER_ORDER`).
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from reports.paper_values import paper_value
-from reports.runs import ScenarioGroup
+from reports.runs import CONTROLLER_ORDER, PLANNER_ORDER, ReportRun, ScenarioGroup, rank
 
 
 @dataclass(frozen=True)
@@ -34,51 +39,94 @@ FEATURES: tuple[Feature, ...] = (
     Feature("Total planning time", "s", (("total", "plan_time_total_s"),)),
 )
 
-CSV_COLUMNS = ("feature", "scenario", "planner", "statistic", "metric", "unit", "ours", "paper",
-               "paper_source")
+
+def _over_cycles(metric: str) -> tuple[tuple[str, str], ...]:
+    return tuple((q, f"{metric}_{q}") for q in ("p50", "p95", "max"))
+
+
+EXTRA_FEATURES: tuple[Feature, ...] = (
+    Feature("Planned path: largest l'' magnitude (first 100 m)", "1/m",
+            _over_cycles("path_ddl_max")),
+    Feature("Planned path: sign changes of l'' per 100 m", "1/(100 m)",
+            _over_cycles("path_ddl_sign_changes_per_100m")),
+    Feature("Planned path: implied lateral acceleration v² κ", "m/s²",
+            _over_cycles("path_implied_ay")),
+    Feature("Planned path: implied lateral jerk v³ dκ/ds", "m/s³",
+            _over_cycles("path_implied_jerk")),
+    Feature("Plan-to-plan lateral difference (30 m ahead)", "m",
+            _over_cycles("plan_to_plan_30m_m")),
+    Feature("Minimum time-to-collision (CriMe)", "s", (("min", "ttc_min_s"),)),
+    Feature("Minimum time headway (CriMe)", "s", (("min", "thw_min_s"),)),
+    Feature("Planning cycles in fallback / blocked", "cycles",
+            (("fallback", "fallback_cycles"), ("blocked", "blocked_cycles"))),
+)
+"""Rows of ours alone (p50 / p95 / max over planning cycles); no published counterpart."""
+
+ALL_FEATURES = FEATURES + EXTRA_FEATURES
+
+CSV_COLUMNS = ("feature", "scenario", "planner", "controller", "statistic", "metric", "unit",
+               "ours", "paper", "paper_source")
 
 
 @dataclass(frozen=True)
 class Table2Row:
-    """One number of ours (run.json ``metric``) and the paper's counterpart, if published."""
+    """One number of ours (run.json ``metric`` of one run, None where the run has no value)
+    and the paper's counterpart, if published."""
 
     feature: str
     scenario: str
     planner: str
+    controller: str
     statistic: str
     metric: str
     unit: str
-    ours: float
+    ours: float | None
     paper: float | None
     paper_source: str
 
 
+def _ours(run: ReportRun, metric: str) -> float | None:
+    """The metric's value; None when run.json holds null or (an older run) not the metric."""
+    value = run.metrics.get(metric)
+    return None if value is None else float(value)
+
+
 def table2_rows(groups: list[ScenarioGroup]) -> list[Table2Row]:
-    """Rows ordered as the paper's table: feature, then scenario, then planner."""
+    """Rows ordered as the paper's table: feature, scenario, planner, statistic, then the
+    drivers of the same number next to each other."""
+    runs: dict[tuple[str, str], list[ReportRun]] = {}
+    for group in groups:
+        for run in group.runs:
+            runs.setdefault((group.scenario, run.planner), []).append(run)
+    scenarios = list(dict.fromkeys(group.scenario for group in groups))
+    keys = sorted(runs, key=lambda k: (scenarios.index(k[0]), rank(k[1], PLANNER_ORDER)))
     rows = []
-    for feature in FEATURES:
-        for group in groups:
-            for run in group.runs:
-                for statistic, metric in feature.statistics:
-                    published = paper_value(group.scenario, run.planner, metric)
-                    rows.append(Table2Row(
-                        feature=feature.title, scenario=group.scenario, planner=run.planner,
-                        statistic=statistic, metric=metric, unit=feature.unit,
-                        ours=float(run.metrics[metric]),
-                        paper=None if published is None else published.value,
-                        paper_source="" if published is None else published.source,
-                    ))
+    for feature in ALL_FEATURES:
+        for scenario, planner in keys:
+            drivers = sorted(runs[(scenario, planner)],
+                             key=lambda r: rank(r.controller, CONTROLLER_ORDER))
+            for statistic, metric in feature.statistics:
+                published = paper_value(scenario, planner, metric)
+                rows += [Table2Row(
+                    feature=feature.title, scenario=scenario, planner=planner,
+                    controller=run.controller, statistic=statistic, metric=metric,
+                    unit=feature.unit, ours=_ours(run, metric),
+                    paper=None if published is None else published.value,
+                    paper_source="" if published is None else published.source,
+                ) for run in drivers]
     return rows
 
 
 def write_table2_csv(rows: list[Table2Row], path: Path) -> Path:
-    """One row per number, floats written exactly (``repr``), empty where the paper is silent."""
+    """One row per number, floats written exactly (``repr``), empty where the paper is silent
+    or the run has no value."""
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(CSV_COLUMNS)
         for row in rows:
-            writer.writerow([row.feature, row.scenario, row.planner, row.statistic, row.metric,
-                             row.unit, repr(row.ours),
+            writer.writerow([row.feature, row.scenario, row.planner, row.controller,
+                             row.statistic, row.metric, row.unit,
+                             "" if row.ours is None else repr(row.ours),
                              "" if row.paper is None else repr(row.paper), row.paper_source])
     return path
 
@@ -92,12 +140,28 @@ def format_number(value: float | None) -> str:
     return f"{value:.4g}"
 
 
+def ours_header(controller: str) -> str:
+    """Header of the "ours" column of one driver."""
+    return f"Ours, {controller}"
+
+
 def table2_grid(rows: list[Table2Row]) -> tuple[list[str], list[list[str]]]:
-    """Header and cells of the side-by-side table: one line per feature, scenario and planner
-    with ours and the paper's value for each statistic (max/min, or mean/total)."""
-    header = ["Feature", "Scenario", "Planner", "Statistic", "Ours", "Paper", "Unit"]
-    cells = [[r.feature, r.scenario, r.planner, r.statistic, format_number(r.ours),
-              format_number(r.paper), r.unit] for r in rows]
+    """Header and cells of the side-by-side table: one line per feature, scenario, planner and
+    statistic with ours for each driver and the paper's value; a blank cell where that driver
+    has no run, "—" where the run (or the paper) has no value."""
+    controllers = sorted(dict.fromkeys(r.controller for r in rows),
+                         key=lambda c: rank(c, CONTROLLER_ORDER))
+    header = ["Feature", "Scenario", "Planner", "Statistic",
+              *(ours_header(c) for c in controllers), "Paper", "Unit"]
+    lines: dict[tuple[str, str, str, str], list[Table2Row]] = {}
+    for r in rows:
+        lines.setdefault((r.feature, r.scenario, r.planner, r.statistic), []).append(r)
+    cells = []
+    for (feature, scenario, planner, statistic), same in lines.items():
+        ours = {r.controller: format_number(r.ours) for r in same}
+        cells.append([feature, scenario, planner, statistic,
+                      *(ours.get(c, "") for c in controllers), format_number(same[0].paper),
+                      same[0].unit])
     return header, cells
 
 
@@ -109,6 +173,9 @@ def table2_markdown(rows: list[Table2Row]) -> str:
     sources = sorted({r.paper_source for r in rows if r.paper_source})
     lines += ["", "Paper values: " + "; ".join(sources) + "." if sources
               else "No published values for these scenarios."]
+    lines += ["", "Ours: one column per driver (run.json `controller`); the paper's driver is "
+              "IPG CarMaker's, neither of ours. Planned-path rows: p50 / p95 / max over the "
+              "planning cycles of the run; the paper publishes none of them."]
     return "\n".join(lines) + "\n"
 
 

@@ -53,7 +53,7 @@ CURVATURE = SignalPair(
 
 def _title(group: ScenarioGroup, text: str, quantity: str) -> str:
     number = paper_figure(group.scenario, quantity)
-    return f"{group.scenario}: {text}" + (f" (cf. paper Fig. {number})" if number else "")
+    return f"{group.title}: {text}" + (f" (cf. paper Fig. {number})" if number else "")
 
 
 def signal_figure(group: ScenarioGroup, pair: SignalPair) -> Figure:
@@ -141,7 +141,7 @@ def compute_time_figure(group: ScenarioGroup) -> Figure | None:
     stage_ax.set_xticks(range(len(timed)), labels, fontsize="x-small")
     stage_ax.set_ylabel("Mean time per cycle by stage [ms]")
     stage_ax.legend(fontsize="small")
-    fig.suptitle(f"{group.scenario}: computing time per planning cycle")
+    fig.suptitle(f"{group.title}: computing time per planning cycle")
     return fig
 
 
@@ -155,12 +155,12 @@ def scenario_figures(group: ScenarioGroup) -> tuple[list[NamedFigure], list[str]
     notes = []
     compute = compute_time_figure(group)
     if compute is None:
-        notes.append(f"{group.scenario}: no plan_times.csv in any run folder; "
+        notes.append(f"{group.title}: no plan_times.csv in any run folder; "
                      "computing-time figure skipped")
     else:
         figures.append(NamedFigure("compute_time", compute))
     untimed = [str(r.data.path) for r in group.runs if r.plan_times is None]
     if compute is not None and untimed:
-        notes.append(f"{group.scenario}: no plan_times.csv in {', '.join(untimed)}; "
+        notes.append(f"{group.title}: no plan_times.csv in {', '.join(untimed)}; "
                      "left out of the computing-time figure")
     return figures, notes

@@ -20,14 +20,19 @@ class BuiltReport:
 
 @pytest.fixture(scope="session")
 def run_dirs(tmp_path_factory) -> list[Path]:
-    """scenario1 with both planners (with plan times), scenario3 proposed only (without plan
-    times, stopped)."""
+    """scenario1 with both planners and both drivers (with plan times), scenario3 proposed
+    with Stanley only (without plan times, stopped, written as before the planned-path
+    metrics existed)."""
     root = tmp_path_factory.mktemp("runs")
     return [
         write_synthetic_run(root / "s1_proposed", "scenario1", "proposed"),
         write_synthetic_run(root / "s1_baseline", "scenario1", "baseline"),
+        write_synthetic_run(root / "s1_proposed_pp", "scenario1", "proposed",
+                            controller="pure-pursuit"),
+        write_synthetic_run(root / "s1_baseline_pp", "scenario1", "baseline",
+                            controller="pure-pursuit"),
         write_synthetic_run(root / "s3_proposed", "scenarios/scenario3.toml", "proposed",
-                            plan_times=False, status="stopped"),
+                            plan_times=False, status="stopped", legacy=True),
     ]
 
 

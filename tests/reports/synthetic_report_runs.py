@@ -43,11 +43,15 @@ def _lane_change(t, start, duration):
     return l, d1, d2, d3
 
 
-def _snapshot(t, planner, start, duration):
+def _snapshot(t, planner, start, duration, derivatives=True):
     ego_s = SPEED * t
     ego_l = float(_lane_change(np.array([t]), start, duration)[0][0])
     path_s = ego_s + np.arange(0.0, 100.0, 2.5)
-    path_l = _lane_change(t + (path_s - ego_s) / SPEED, start, duration)[0]
+    path_l, path_dl, path_ddl, _ = _lane_change(t + (path_s - ego_s) / SPEED, start, duration)
+    if derivatives:  # l' = (dl/dt) / v, l'' = (d²l/dt²) / v² along the path
+        path_dl, path_ddl = path_dl / SPEED, path_ddl / SPEED**2
+    else:  # as in run folders written before plans.npz held them
+        path_dl = path_ddl = np.zeros(0)
     target_s = TARGET_S0 + TARGET_SPEED * t
     obstacles = np.array([[target_s, 0.0, *TARGET_SIZE, TARGET_SPEED, 0.0]])
     corridor_lmin = np.where(np.abs(path_s - target_s) < 10.0, TARGET_SIZE[1] / 2, -LANE / 2)
@@ -68,7 +72,7 @@ def _snapshot(t, planner, start, duration):
         t=t, status="ok", ego_s=ego_s, ego_l=ego_l, grid_s=grid[0], grid_l=grid[1],
         occupied=grid[2], rough_s=grid[3], rough_l=grid[4], corridor_s=path_s,
         corridor_lmin=corridor_lmin, corridor_lmax=corridor_lmax, path_s=path_s, path_l=path_l,
-        obstacles=obstacles,
+        path_dl=path_dl, path_ddl=path_ddl, obstacles=obstacles,
     )
 
 
@@ -98,10 +102,29 @@ def _config(planner: str, duration: float, plan_period: float) -> dict:
     }
 
 
+def _path_metrics(planner: str, controller: str) -> dict:
+    """Distinct made-up values of the planned-path and criticality metrics (the report copies
+    them; it does not compute them). The baseline with pure pursuit never had a target ahead:
+    its ttc_min_s / thw_min_s are null, as run.json writes them then."""
+    scale = (1.0 if planner == "proposed" else 0.5) * (1.0 if controller == "stanley" else 1.1)
+    metrics = {}
+    for k, name in enumerate(("path_ddl_max", "path_ddl_sign_changes_per_100m",
+                              "path_implied_ay", "path_implied_jerk", "plan_to_plan_30m_m")):
+        for j, q in enumerate(("p50", "p95", "max")):
+            metrics[f"{name}_{q}"] = scale * (k + 1) * (j + 1) * 0.0123
+    never = planner == "baseline" and controller == "pure-pursuit"
+    metrics.update(ttc_min_s=None if never else 4.5 * scale,
+                   thw_min_s=None if never else 0.9 * scale,
+                   fallback_cycles=3 if planner == "proposed" else 0, blocked_cycles=0)
+    return metrics
+
+
 def write_synthetic_run(run_dir: Path, scenario: str, planner: str, *, duration: float = 6.0,
                         plan_period: float = 0.5, plan_times: bool = True,
-                        status: str = "completed") -> Path:
-    """Write a complete run folder to ``run_dir`` and return it."""
+                        status: str = "completed", controller: str = "stanley",
+                        legacy: bool = False) -> Path:
+    """Write a complete run folder to ``run_dir`` and return it; ``legacy`` writes one as the
+    testbench did before the planned-path metrics and l', l'' in plans.npz."""
     run_dir.mkdir(parents=True, exist_ok=True)
     start, change = (1.5, 4.0) if planner == "proposed" else (1.0, 2.5)
     t = np.round(np.arange(0.0, duration + 1e-9, 0.01), 10)
@@ -123,7 +146,8 @@ def write_synthetic_run(run_dir: Path, scenario: str, planner: str, *, duration:
         "width": np.full(n, TARGET_SIZE[1]),
     })
     cycles = np.round(np.arange(0.0, duration, plan_period), 10)
-    write_plans(run_dir / PLANS_NPZ, [_snapshot(c, planner, start, change) for c in cycles])
+    write_plans(run_dir / PLANS_NPZ,
+                [_snapshot(c, planner, start, change, not legacy) for c in cycles])
     base = 0.0017 if planner == "proposed" else 0.0021
     totals = base * (1.0 + 0.3 * np.sin(np.arange(len(cycles))))
     if plan_times:
@@ -141,9 +165,10 @@ def write_synthetic_run(run_dir: Path, scenario: str, planner: str, *, duration:
         "plan_time_p95_s": float(np.percentile(totals, 95)),
         "plan_time_total_s": float(totals.sum()), "plan_cycles": len(cycles),
         "min_gap_m": 3.2, "collisions": 0, "sim_time_s": duration, "wall_time_s": 0.8,
+        **({} if legacy else _path_metrics(planner, controller)),
     }
     write_json(run_dir / RUN_JSON, {
-        "scenario": scenario, "planner": planner, "vehicle": "twotrack", "controller": "stanley",
+        "scenario": scenario, "planner": planner, "vehicle": "twotrack", "controller": controller,
         "status": status, "message": f"simulated {duration:g} s", "metrics": metrics,
         "config": _config(planner, duration, plan_period),
         "versions": {"numpy": np.__version__, "frenet-mpc-testbench": "0.1.0"},

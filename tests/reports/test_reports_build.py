@@ -11,8 +11,11 @@ from synthetic_report_runs import ANIMATION_FRAMES
 from reports import build_report
 from reports.animation import ANIMATION_DPI, ANIMATION_SIZE
 from reports.figures import DPI
-from reports.runs import load_report_run
+from reports.path_profile import profile_figsize
+from reports.pdf import ROWS_PER_PAGE
+from reports.runs import group_by_scenario, load_report_run
 from reports.snapshot import default_instants, snapshot_figsize
+from reports.table2 import table2_grid, table2_rows
 from reports.timeseries_plots import BIRDSEYE_FIGSIZE, COMPUTE_FIGSIZE, SIGNAL_FIGSIZE
 
 SCENARIO_FIGURES = {
@@ -26,21 +29,28 @@ def _pixels(size):
     return round(size[0] * DPI), round(size[1] * DPI)
 
 
+GROUPS = (  # output folder, runs (run folder names), plan times, l' and l'' in plans.npz
+    ("scenario1/stanley", ("s1_proposed", "s1_baseline"), True, True),
+    ("scenario1/pure-pursuit", ("s1_proposed_pp", "s1_baseline_pp"), True, True),
+    ("scenario3/stanley", ("s3_proposed",), False, False),
+)
+
+
 def _expected_pngs(built):
-    """File -> pixel size: scenario1 has both planners and plan times, scenario3 neither."""
+    """File -> pixel size: one folder per scenario and driver, as GROUPS lists them."""
     expected = {}
-    for folder, planners, timed in (("scenario1", ("proposed", "baseline"), True),
-                                    ("scenario3", ("proposed",), False)):
+    for folder, names, timed, profiled in GROUPS:
+        out = built.out_dir / folder
         for name, size in SCENARIO_FIGURES.items():
-            expected[built.out_dir / folder / f"{name}.png"] = _pixels(size)
+            expected[out / f"{name}.png"] = _pixels(size)
         if timed:
-            expected[built.out_dir / folder / "compute_time.png"] = _pixels(COMPUTE_FIGSIZE)
-        for planner in planners:
-            run_dir = next(d for d in built.run_dirs
-                           if d.name == f"s{folder[-1]}_{planner}")
-            count = len(default_instants(load_report_run(run_dir).data.plans))
-            expected[built.out_dir / folder / f"snapshot_{planner}.png"] = _pixels(
-                snapshot_figsize(count))
+            expected[out / "compute_time.png"] = _pixels(COMPUTE_FIGSIZE)
+        for k, name in enumerate(names):
+            run = load_report_run(next(d for d in built.run_dirs if d.name == name))
+            count = len(default_instants(run.data.plans))
+            expected[out / f"snapshot_{run.planner}.png"] = _pixels(snapshot_figsize(count))
+            if profiled and k == 0:  # the instants of the group's first run
+                expected[out / "path_profile.png"] = _pixels(profile_figsize(count))
     return expected
 
 
@@ -59,17 +69,22 @@ def test_pdf_has_summary_figures_and_table_pages(built):
     assert data.startswith(b"%PDF")
     pages = len(re.findall(rb"/Type\s*/Page\b(?!s)", data))
     figures = len(_expected_pngs(built))
-    assert pages == 1 + figures + 1  # summary, every figure, one Table 2 page
+    groups = group_by_scenario([load_report_run(d) for d in built.run_dirs])
+    lines = len(table2_grid(table2_rows(groups))[1])
+    assert lines > ROWS_PER_PAGE  # the table continues on further pages
+    assert pages == 1 + figures + -(-lines // ROWS_PER_PAGE)  # summary, figures, Table 2
 
 
-def test_compute_time_figure_skipped_without_plan_times(built):
-    assert not (built.out_dir / "scenario3" / "compute_time.png").exists()
-    assert (built.out_dir / "scenario1" / "compute_time.png").is_file()
+def test_compute_time_and_profile_figures_skipped_without_their_data(built):
+    assert not (built.out_dir / "scenario3" / "stanley" / "compute_time.png").exists()
+    assert not (built.out_dir / "scenario3" / "stanley" / "path_profile.png").exists()
+    assert (built.out_dir / "scenario1" / "stanley" / "compute_time.png").is_file()
 
 
 def test_animation_is_a_gif_with_capped_frames(built):
     for planner in ("proposed", "baseline"):
-        with Image.open(built.out_dir / "scenario1" / f"animation_{planner}.gif") as gif:
+        gif_path = built.out_dir / "scenario1" / "pure-pursuit" / f"animation_{planner}.gif"
+        with Image.open(gif_path) as gif:
             assert gif.format == "GIF"
             assert gif.n_frames == ANIMATION_FRAMES
             assert gif.size == (round(ANIMATION_SIZE[0] * ANIMATION_DPI),

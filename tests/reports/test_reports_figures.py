@@ -10,6 +10,7 @@ import pytest
 
 from reports.animation import frame_indices
 from reports.figures import headings, planner_style, rectangle_corners
+from reports.path_profile import COLUMNS, path_profile_figure
 from reports.runs import (
     DEFAULT_EGO_SIZE,
     group_by_scenario,
@@ -29,6 +30,7 @@ def _snap(t, reach):
                         occupied=np.zeros((0, 0), bool), rough_s=empty, rough_l=empty,
                         corridor_s=empty, corridor_lmin=empty, corridor_lmax=empty,
                         path_s=path_s, path_l=np.linspace(0.0, reach, 11),
+                        path_dl=np.full(11, reach / 50.0), path_ddl=np.zeros(11),
                         obstacles=np.zeros((0, 6)))
 
 
@@ -87,13 +89,18 @@ def test_target_traces_split_and_sort_by_time():
 def test_groups_order_planners_and_scenarios(run_dirs):
     runs = [load_report_run(d) for d in reversed(run_dirs)]
     groups = group_by_scenario(runs)
-    assert [g.scenario for g in groups] == ["scenarios/scenario3.toml", "scenario1"]
-    assert [g.slug for g in groups] == ["scenario3", "scenario1"]
-    assert [r.planner for r in groups[1].runs] == ["proposed", "baseline"]
+    # scenarios in order of first appearance, then the drivers in CONTROLLER_ORDER
+    assert [(g.scenario, g.controller) for g in groups] == [
+        ("scenarios/scenario3.toml", "stanley"), ("scenario1", "pure-pursuit"),
+        ("scenario1", "stanley")]
+    assert [g.slug for g in groups] == ["scenario3", "scenario1", "scenario1"]
+    for group in groups[1:]:
+        assert [r.planner for r in group.runs] == ["proposed", "baseline"]
+        assert {r.controller for r in group.runs} == {group.controller}
 
 
 def test_signal_figures_overlay_each_planners_columns(run_dirs):
-    (group, _) = group_by_scenario([load_report_run(d) for d in run_dirs])
+    group = group_by_scenario([load_report_run(d) for d in run_dirs])[0]
     for pair in (LATERAL, CURVATURE):
         fig = signal_figure(group, pair)
         for ax, (column, _label) in zip(fig.axes, pair.columns, strict=True):
@@ -104,8 +111,29 @@ def test_signal_figures_overlay_each_planners_columns(run_dirs):
                 np.testing.assert_array_equal(line.get_xdata(), run.data.timeseries["t"])
 
 
+def test_path_profile_draws_each_planners_stored_derivatives(run_dirs):
+    groups = group_by_scenario([load_report_run(d) for d in run_dirs])
+    group = groups[0]
+    instants = [1.0, 2.5]
+    fig = path_profile_figure(group, instants)
+    assert len(fig.axes) == 3 * len(instants)
+    for row, when in enumerate(instants):
+        for col, (field, _) in enumerate(COLUMNS):
+            ax = fig.axes[3 * row + col]
+            assert len(ax.lines) == len(group.runs) + 1  # one per planner and the zero line
+            for line, run in zip(ax.lines, group.runs, strict=False):
+                snap = next(p for p in run.data.plans if p.t == when)
+                np.testing.assert_array_equal(line.get_xdata(), snap.path_s - snap.ego_s)
+                np.testing.assert_array_equal(line.get_ydata(), getattr(snap, field))
+    # the l'' drawn is the lane change's: positive then negative along the path
+    assert np.ptp(fig.axes[2].lines[0].get_ydata()) > 0.0
+    # a run folder without l' and l'' (written before they were stored) has no profile
+    legacy = next(g for g in groups if g.scenario.endswith("scenario3.toml"))
+    assert path_profile_figure(legacy) is None
+
+
 def test_birdseye_stretches_only_flat_trajectories(run_dirs):
-    (group, _) = group_by_scenario([load_report_run(d) for d in run_dirs])
+    group = group_by_scenario([load_report_run(d) for d in run_dirs])[0]
     flat = birdseye_figure(group).axes[0]
     assert "stretched" in flat.get_ylabel() and flat.get_aspect() == "auto"
     run = group.runs[0]

@@ -58,5 +58,5 @@ def test_long_notes_continue_on_a_second_page(run_dirs):
 def test_pdf_summary_page_text_holds_each_run_status(built):
     text = subprocess.run(["pdftotext", "-f", "1", "-l", "1", str(built.pdf), "-"],
                           capture_output=True, text=True, check=True).stdout
-    assert text.count("completed") == 2 and text.count("stopped") == 1
+    assert text.count("completed") == 4 and text.count("stopped") == 1
     assert "Planner comparison: summary" in text

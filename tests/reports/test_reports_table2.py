@@ -6,14 +6,15 @@ import csv
 import json
 
 from reports.paper_values import PAPER_VALUES, paper_scenario_key, paper_value
-from reports.table2 import FEATURES, format_number
+from reports.table2 import ALL_FEATURES, EXTRA_FEATURES, format_number, ours_header
 
 
 def _metrics(built):
+    """run.json metrics by (scenario, planner, controller)."""
     out = {}
     for run_dir in built.run_dirs:
         info = json.loads((run_dir / "run.json").read_text())
-        out[(info["scenario"], info["planner"])] = info["metrics"]
+        out[(info["scenario"], info["planner"], info["controller"])] = info["metrics"]
     return out
 
 
@@ -25,16 +26,26 @@ def _csv_rows(built):
 def test_csv_numbers_equal_run_json_metrics_exactly(built):
     metrics = _metrics(built)
     rows = _csv_rows(built)
-    per_run = sum(len(f.statistics) for f in FEATURES)
+    per_run = sum(len(f.statistics) for f in ALL_FEATURES)
     assert len(rows) == per_run * len(metrics)
+    blanks = 0
     for row in rows:
-        assert float(row["ours"]) == metrics[(row["scenario"], row["planner"])][row["metric"]]
+        value = metrics[(row["scenario"], row["planner"], row["controller"])].get(row["metric"])
+        if value is None:  # null in run.json, or a run folder from before the metric
+            assert row["ours"] == ""
+            blanks += 1
+        else:
+            assert float(row["ours"]) == value
+    # the legacy run lacks every extra metric; baseline + pure pursuit has null TTC and THW
+    legacy = sum(len(f.statistics) for f in EXTRA_FEATURES)
+    assert blanks == legacy + 2
 
 
 def test_every_metric_of_every_run_appears_once(built):
-    seen = [(r["scenario"], r["planner"], r["metric"]) for r in _csv_rows(built)]
-    expected = [(s, p, m) for (s, p) in _metrics(built)
-                for f in FEATURES for _, m in f.statistics]
+    seen = [(r["scenario"], r["planner"], r["controller"], r["metric"])
+            for r in _csv_rows(built)]
+    expected = [(*key, m) for key in _metrics(built)
+                for f in ALL_FEATURES for _, m in f.statistics]
     assert sorted(seen) == sorted(expected)
 
 
@@ -48,17 +59,25 @@ def test_paper_column_is_the_published_value(built):
             assert row["paper_source"] == published.source
 
 
-def test_markdown_shows_the_same_numbers(built):
+def test_markdown_shows_the_drivers_side_by_side(built):
     metrics = _metrics(built)
     lines = (built.out_dir / "table2.md").read_text().splitlines()
-    body = [line.strip("|").split("|") for line in lines[2:] if line.startswith("| ")]
-    assert len(body) == len(_csv_rows(built))
-    for feature, scenario, planner, statistic, ours, paper, unit in (
-            [c.strip() for c in cells] for cells in body):
-        spec = next(f for f in FEATURES if f.title == feature)
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    drivers = ["pure-pursuit", "stanley"]
+    assert header == ["Feature", "Scenario", "Planner", "Statistic",
+                      *(ours_header(d) for d in drivers), "Paper", "Unit"]
+    body = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]
+            if line.startswith("| ")]
+    # one line per number of a (scenario, planner), the drivers' values next to each other
+    assert len(body) == len({(r["feature"], r["scenario"], r["planner"], r["statistic"])
+                             for r in _csv_rows(built)})
+    for feature, scenario, planner, statistic, *ours, paper, unit in body:
+        spec = next(f for f in ALL_FEATURES if f.title == feature)
         metric = dict(spec.statistics)[statistic]
         assert unit == spec.unit
-        assert ours == format_number(metrics[(scenario, planner)][metric])
+        for driver, cell in zip(drivers, ours, strict=True):
+            run = metrics.get((scenario, planner, driver))
+            assert cell == ("" if run is None else format_number(run.get(metric)))
         published = paper_value(scenario, planner, metric)
         assert paper == format_number(None if published is None else published.value)
 
