@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Set up and run the main job: both planners on the paper's three scenarios with the FMU
-# vehicle, the Table 2 comparison and the PDF report.
+# Set up and run the main job: both planners with both drivers on the paper's three scenarios
+# with the FMU vehicle, the Table 2 comparison and the PDF report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/testbench compare scenario1 scenario2 scenario3 --controller pure-pursuit --out runs/paper "$@"
+.venv/bin/testbench compare scenario1 scenario2 scenario3 --out runs/paper "$@"

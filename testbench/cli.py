@@ -92,18 +92,20 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Both planners on each scenario, then the report."""
+    """Both planners on each scenario with each driver into ``OUT/<controller>/<scenario>/
+    <planner>``, then the report (Table 2 with one column per driver) into ``OUT/report``."""
     loaded = [scenarios.load(name) for name in args.scenarios]
     out = Path(args.out)
     failed = False
     run_dirs = []
-    for scenario in loaded:
-        for planner in PLANNERS:
-            run_dir = out / scenario.name / planner
-            status = _run_one(scenario, planner, args.vehicle, args.fmu_map, args.controller,
-                              run_dir)
-            failed = failed or status != "completed"
-            run_dirs.append(run_dir)
+    for controller in dict.fromkeys(args.controller):
+        for scenario in loaded:
+            for planner in PLANNERS:
+                run_dir = out / controller / scenario.name / planner
+                status = _run_one(scenario, planner, args.vehicle, args.fmu_map, controller,
+                                  run_dir)
+                failed = failed or status != "completed"
+                run_dirs.append(run_dir)
     _build_report(run_dirs, out / "report", args.snapshot_times)
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
@@ -165,7 +167,6 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--vehicle", default="twotrack-fmu",
                        help="twotrack, twotrack-fmu or a path to an .fmu (default twotrack-fmu)")
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
-        p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
 
     def snapshot_option(p: argparse.ArgumentParser) -> None:
         p.add_argument("--snapshot-times", type=float, nargs="+", default=None, metavar="T",
@@ -176,6 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="shipped name or path to a TOML file")
     run.add_argument("--planner", default="proposed", choices=list(PLANNERS))
     vehicle_options(run)
+    run.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
     run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
     run.add_argument("--seed", type=int, default=None)
     run.set_defaults(func=cmd_run)
@@ -184,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("scenarios", nargs="+")
     compare.add_argument("--out", default="runs/compare")
     vehicle_options(compare)
+    compare.add_argument("--controller", nargs="+", default=sorted(CONTROLLERS),
+                         choices=sorted(CONTROLLERS),
+                         help="drivers to run, each with both planners (default: all)")
     snapshot_option(compare)
     compare.set_defaults(func=cmd_compare)
 

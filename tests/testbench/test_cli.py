@@ -38,3 +38,14 @@ def test_list_shows_shipped_scenarios_with_paths(capsys):
 def test_missing_paths_exit_2(argv, capsys):
     assert main(argv) == 2
     assert "expected" in capsys.readouterr().err
+
+
+def test_compare_runs_every_driver_unless_told():
+    from testbench.cli import build_parser
+
+    args = build_parser().parse_args(["compare", "scenario1", "scenario2"])
+    assert args.scenarios == ["scenario1", "scenario2"]
+    assert args.controller == ["pure-pursuit", "stanley"]
+    args = build_parser().parse_args(["compare", "scenario1", "--controller", "stanley"])
+    assert args.controller == ["stanley"]
+    assert build_parser().parse_args(["run", "scenario1"]).controller == "stanley"
