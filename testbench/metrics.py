@@ -103,13 +103,16 @@ def path_metrics(result: SimResult, road: Road) -> Metrics:
     log = result.log
     values: dict[str, list[float]] = {name: [] for name in PATH_FIGURES}
     cycles = result.cycles if log["t"].size else []
+    paths = [cycle.plan.path for cycle in cycles]
+    # the reference line at every path's stations in one (vectorised) call
+    ref = road.reference(np.concatenate([p.s for p in paths]) if paths else np.zeros(0))
+    splits = np.cumsum([p.s.size for p in paths])[:-1]
+    kappas, dkappas = np.split(ref.kappa, splits), np.split(ref.dkappa, splits)
     previous = None
-    for cycle in cycles:
-        path = cycle.plan.path
+    for cycle, path, kappa, dkappa in zip(cycles, paths, kappas, dkappas, strict=False):
         row = min(int(np.searchsorted(log["t"], cycle.t)), log["t"].size - 1)
-        ref = road.reference(path.s)
-        figures = path_quality.path_figures(path, float(np.hypot(log["vx"][row], log["vy"][row])),
-                                            ref.kappa, ref.dkappa)
+        speed = float(np.hypot(log["vx"][row], log["vy"][row]))
+        figures = path_quality.path_figures(path, speed, kappa, dkappa)
         for name, field in _PER_PLAN.items():
             values[name].append(getattr(figures, field))
         jump = None if previous is None else path_quality.plan_to_plan(

@@ -139,16 +139,25 @@ def path_arc_steps(path: RefinedPath, kappa_ref: FloatArray | None = None) -> Fl
     return np.diff(path.s) * 0.5 * (stretch[1:] + stretch[:-1])
 
 
+def _implied_ay(kappa: FloatArray, speed: float, n: int) -> float:
+    return speed * speed * float(np.max(np.abs(kappa[:n]))) if n else 0.0
+
+
+def _implied_jerk(path: RefinedPath, kappa: FloatArray, kappa_ref: FloatArray | None,
+                  speed: float, n: int) -> float:
+    if n < 2:
+        return 0.0
+    steps = path_arc_steps(path, kappa_ref)[: n - 1]
+    return speed**3 * float(np.max(np.abs(np.diff(kappa[:n]) / steps)))
+
+
 def implied_lateral_acceleration(path: RefinedPath, speed: float,
                                  kappa_ref: FloatArray | None = None,
                                  dkappa_ref: FloatArray | None = None,
                                  length: float = PATH_WINDOW_M) -> float:
     """v² max |κ| [m/s²] over the first ``length`` metres."""
-    n = window_end(path, length)
-    if n == 0:
-        return 0.0
-    kappa = world_curvature(path, kappa_ref, dkappa_ref)[:n]
-    return speed * speed * float(np.max(np.abs(kappa)))
+    kappa = world_curvature(path, kappa_ref, dkappa_ref)
+    return _implied_ay(kappa, speed, window_end(path, length))
 
 
 def implied_lateral_jerk(path: RefinedPath, speed: float,
@@ -156,32 +165,34 @@ def implied_lateral_jerk(path: RefinedPath, speed: float,
                          dkappa_ref: FloatArray | None = None,
                          length: float = PATH_WINDOW_M) -> float:
     """v³ max |dκ/dσ| [m/s³] over the station intervals of the first ``length`` metres."""
-    n = window_end(path, length)
-    if n < 2:
-        return 0.0
-    kappa = world_curvature(path, kappa_ref, dkappa_ref)[:n]
-    steps = path_arc_steps(path, kappa_ref)[: n - 1]
-    return speed**3 * float(np.max(np.abs(np.diff(kappa) / steps)))
+    kappa = world_curvature(path, kappa_ref, dkappa_ref)
+    return _implied_jerk(path, kappa, kappa_ref, speed, window_end(path, length))
 
 
 def path_figures(path: RefinedPath, speed: float, kappa_ref: FloatArray | None = None,
                  dkappa_ref: FloatArray | None = None, length: float = PATH_WINDOW_M,
                  noise: float = DDL_NOISE) -> PathFigures:
     """All per-plan figures of ``path`` planned at ``speed`` [m/s] (module docstring)."""
+    kappa = world_curvature(path, kappa_ref, dkappa_ref)
+    n = window_end(path, length)
     return PathFigures(
         ddl_max=ddl_max(path, length),
         ddl_sign_changes_per_100m=ddl_sign_changes_per_100m(path, length, noise),
-        implied_ay=implied_lateral_acceleration(path, speed, kappa_ref, dkappa_ref, length),
-        implied_jerk=implied_lateral_jerk(path, speed, kappa_ref, dkappa_ref, length),
+        implied_ay=_implied_ay(kappa, speed, n),
+        implied_jerk=_implied_jerk(path, kappa, kappa_ref, speed, n),
     )
 
 
 def hermite_l(path: RefinedPath, s: FloatArray) -> FloatArray:
     """l at stations ``s`` (inside the path) on the cubic Hermite curve through the path's
-    (s, l, l'): the curve the driver follows."""
-    from scipy.interpolate import CubicHermiteSpline  # a heavy import, paid only when used
-
-    return CubicHermiteSpline(path.s, path.l, path.dl)(s)
+    (s, l, l'): the curve the driver follows (``scipy.interpolate.CubicHermiteSpline`` gives
+    the same; evaluated here directly, which is some twenty times faster for these short
+    paths, and SciPy's interpolate package costs half a second of start-up)."""
+    i = np.clip(np.searchsorted(path.s, s, side="right") - 1, 0, path.s.size - 2)
+    h = path.s[i + 1] - path.s[i]
+    u = (s - path.s[i]) / h
+    return ((1 + 2 * u) * (1 - u) ** 2 * path.l[i] + u * (1 - u) ** 2 * h * path.dl[i]
+            + u * u * (3 - 2 * u) * path.l[i + 1] + u * u * (u - 1) * h * path.dl[i + 1])
 
 
 def plan_to_plan(previous: RefinedPath, current: RefinedPath, ego_s: float,

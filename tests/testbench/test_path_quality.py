@@ -194,3 +194,15 @@ def test_reference_arrays_must_match_the_stations():
     path = _sine()
     with pytest.raises(ValueError, match="kappa_ref has shape"):
         pq.world_curvature(path, np.zeros(3))
+
+
+def test_hermite_reading_matches_scipy():
+    from scipy.interpolate import CubicHermiteSpline
+
+    rng = np.random.default_rng(7)
+    s = np.cumsum(rng.uniform(2.0, 10.0, 25))
+    path = _path(s, rng.uniform(-1, 4, s.size), rng.uniform(-0.1, 0.1, s.size),
+                 np.zeros_like(s))
+    grid = np.linspace(s[0], s[-1], 777)
+    np.testing.assert_allclose(pq.hermite_l(path, grid),
+                               CubicHermiteSpline(path.s, path.l, path.dl)(grid), atol=1e-12)
