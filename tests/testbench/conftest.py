@@ -3,19 +3,16 @@
 from collections.abc import Callable
 
 import pytest
-from paper_runs import simulate
-
-from testbench.cosim import SimResult
-from testbench.scenario import Scenario
+from paper_runs import PaperRun, simulate
 
 
 @pytest.fixture(scope="session")
-def paper_run() -> Callable[[str, str, str, str], tuple[Scenario, SimResult]]:
+def paper_run() -> Callable[..., PaperRun]:
     """``paper_run(scenario, planner, controller, vehicle)``: the run of
     :func:`paper_runs.simulate`, simulated once per session and shared by the tests."""
-    done: dict[tuple[str, str, str, str], tuple[Scenario, SimResult]] = {}
+    done: dict[tuple[str, ...], PaperRun] = {}
 
-    def run(*combination: str) -> tuple[Scenario, SimResult]:
+    def run(*combination: str) -> PaperRun:
         if combination not in done:
             done[combination] = simulate(*combination)
         return done[combination]

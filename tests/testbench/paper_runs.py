@@ -11,6 +11,9 @@ from testbench.cosim import CoSimulation, SimResult
 from testbench.run import make_planner
 from testbench.scenario import Scenario
 from vehicle.factory import make_vehicle
+from vehicle.interface import VehicleGeometry
+
+PaperRun = tuple[Scenario, SimResult, VehicleGeometry]
 
 PAPER_SCENARIOS = ("scenario1", "scenario2", "scenario3")
 COMBINATIONS: list[tuple[str, str, str, str]] = [
@@ -21,14 +24,13 @@ COMBINATIONS: list[tuple[str, str, str, str]] = [
 ] + [(name, "proposed", "stanley", "twotrack") for name in ("scenario1", "scenario3")]
 
 
-def simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str
-             ) -> tuple[Scenario, SimResult]:
-    """One closed-loop run, as ``testbench run`` simulates it."""
+def simulate(name: str, planner_kind: str, controller: str, vehicle_kind: str) -> PaperRun:
+    """One closed-loop run, as ``testbench run`` simulates it, with the ego's geometry."""
     sc = scenarios.load(name)
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner(planner_kind, sc, vehicle.geometry)
     try:
-        return sc, CoSimulation(sc, planner, vehicle, controller).run()
+        return sc, CoSimulation(sc, planner, vehicle, controller).run(), vehicle.geometry
     finally:
         vehicle.close()
 
@@ -38,9 +40,10 @@ def run_key(name: str, planner_kind: str, controller: str, vehicle_kind: str) ->
     return f"{name}/{planner_kind}/{controller}/{vehicle_kind}"
 
 
-def pinned_metrics(result: SimResult) -> dict[str, str | float | int]:
+def pinned_metrics(run: PaperRun) -> dict[str, str | float | int | None]:
     """What run.json would hold that does not depend on the machine's speed: the status and
     every metric except :data:`testbench.metrics.TIMING_METRICS`."""
-    metrics = run_metrics.compute(result)
+    sc, result, geometry = run
+    metrics = run_metrics.compute(result, sc.road(), geometry)
     return {"status": result.status,
             **{k: v for k, v in metrics.items() if k not in run_metrics.TIMING_METRICS}}

@@ -22,8 +22,7 @@ def main() -> None:
     runs = {}
     for combination in COMBINATIONS:
         sys.stderr.write(f"pin: {run_key(*combination)}\n")
-        _, result = simulate(*combination)
-        runs[run_key(*combination)] = pinned_metrics(result)
+        runs[run_key(*combination)] = pinned_metrics(simulate(*combination))
     PIN_FILE.write_text(json.dumps({"versions": package_versions(), "runs": runs}, indent=1,
                                    sort_keys=True) + "\n")
     sys.stderr.write(f"pin: wrote {PIN_FILE}\n")

@@ -22,11 +22,11 @@ TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "planner_kind", "controller", "vehicle_kind"), COMBINATIONS)
 def test_scenario_is_driven_safely(paper_run, name, planner_kind, controller, vehicle_kind):
-    sc, result = paper_run(name, planner_kind, controller, vehicle_kind)
+    sc, result, geometry = paper_run(name, planner_kind, controller, vehicle_kind)
     assert result.status == "completed", result.message
     assert result.collisions == 0
     assert result.min_gap > 1.0  # [m] never closer than 1 m to any target footprint
-    m = run_metrics.compute(result)
+    m = run_metrics.compute(result, sc.road(), geometry)
     assert m["tracking_error_median_m"] < 0.2
     assert m["tracking_error_max_m"] < 0.5
 
@@ -45,7 +45,7 @@ def test_scenario_is_driven_safely(paper_run, name, planner_kind, controller, ve
 def test_scenario3_cut_in_forces_a_replan(paper_run):
     """TG4 cuts into the middle lane while the ego overtakes TG3: the plans made just before
     the cut-in end in the middle lane, the ones made just after it end in the left lane."""
-    sc, result = paper_run("scenario3", "proposed", "stanley", "twotrack-fmu")
+    sc, result, _ = paper_run("scenario3", "proposed", "stanley", "twotrack-fmu")
     assert result.status == "completed", result.message
     ids = [t.id for t in sc.targets]
     tg4_l = result.target_log[:, ids.index("TG4"), TL]

@@ -32,20 +32,23 @@ PIN_FILE = Path(__file__).parent / "data" / "paper_metrics.json"
 REL_TOL = 1e-9
 
 
-def _pinned() -> dict[str, dict[str, str | float | int]]:
+def _pinned() -> dict[str, dict[str, Value]]:
     return json.loads(PIN_FILE.read_text())["runs"]
 
 
-def differences(pinned: dict[str, str | float | int], now: dict[str, str | float | int]
-                ) -> list[str]:
-    """Every pinned entry that ``now`` lacks or that differs by more than :data:`REL_TOL`."""
+Value = str | float | int | None
+
+
+def differences(pinned: dict[str, Value], now: dict[str, Value]) -> list[str]:
+    """Every pinned entry that ``now`` lacks or that differs by more than :data:`REL_TOL`
+    (strings and ``None``, a metric with no value, must be equal)."""
     out = []
     for key, want in pinned.items():
         if key not in now:
             out.append(f"{key}: missing (pinned {want!r})")
             continue
         got = now[key]
-        if isinstance(want, str) or isinstance(got, str):
+        if not (isinstance(want, int | float) and isinstance(got, int | float)):
             same = want == got
         else:
             same = math.isclose(got, want, rel_tol=REL_TOL, abs_tol=1e-300)
@@ -59,16 +62,20 @@ def test_pin_covers_every_combination():
 
 
 def test_differences_are_found():
-    pinned = {"status": "completed", "jerk_max": 2.0, "plan_cycles": 751, "min_gap_m": 1.5}
-    now = {"status": "completed", "jerk_max": 2.0 * (1 + 2e-9), "plan_cycles": 751}
+    pinned = {"status": "completed", "jerk_max": 2.0, "plan_cycles": 751, "min_gap_m": 1.5,
+              "ttc_min_s": None}
+    now = {"status": "completed", "jerk_max": 2.0 * (1 + 2e-9), "plan_cycles": 751,
+           "ttc_min_s": 4.0}
     assert differences(pinned, now) == [
-        f"jerk_max: {2.0 * (1 + 2e-9)!r}, pinned 2.0", "min_gap_m: missing (pinned 1.5)"]
-    assert differences(pinned, {**now, "jerk_max": 2.0 * (1 + 5e-10), "min_gap_m": 1.5}) == []
+        f"jerk_max: {2.0 * (1 + 2e-9)!r}, pinned 2.0", "min_gap_m: missing (pinned 1.5)",
+        "ttc_min_s: 4.0, pinned None"]
+    assert differences(pinned, {**now, "jerk_max": 2.0 * (1 + 5e-10), "min_gap_m": 1.5,
+                                "ttc_min_s": None}) == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "planner_kind", "controller", "vehicle_kind"), COMBINATIONS)
 def test_metrics_match_the_pin(paper_run, name, planner_kind, controller, vehicle_kind):
-    _, result = paper_run(name, planner_kind, controller, vehicle_kind)
+    run = paper_run(name, planner_kind, controller, vehicle_kind)
     pinned = _pinned()[run_key(name, planner_kind, controller, vehicle_kind)]
-    assert differences(pinned, pinned_metrics(result)) == []
+    assert differences(pinned, pinned_metrics(run)) == []

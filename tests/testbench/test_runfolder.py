@@ -82,6 +82,7 @@ def _snapshots(n: int) -> list[PlanSnapshot]:
             rough_l=rng.normal(size=m), corridor_s=rng.normal(size=m // 2),
             corridor_lmin=rng.normal(size=m // 2), corridor_lmax=rng.normal(size=m // 2),
             path_s=rng.normal(size=21), path_l=rng.normal(size=21),
+            path_dl=rng.normal(size=21), path_ddl=rng.normal(size=21),
             obstacles=rng.normal(size=(k % 4, 6))))
     return snaps
 
@@ -96,7 +97,8 @@ def test_plans_file_holds_what_savez_compressed_writes(tmp_path):
                  "ego_l": np.array([p.ego_l for p in snaps])}
     for k, p in enumerate(snaps):
         for name in ("grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s",
-                     "corridor_lmin", "corridor_lmax", "path_s", "path_l", "obstacles"):
+                     "corridor_lmin", "corridor_lmax", "path_s", "path_l", "path_dl",
+                     "path_ddl", "obstacles"):
             reference[f"c{k}_{name}"] = getattr(p, name)
     np.savez_compressed(tmp_path / "numpy.npz", **reference)
     with np.load(tmp_path / "plans.npz") as ours, np.load(tmp_path / "numpy.npz") as theirs:
@@ -109,3 +111,38 @@ def test_plans_file_holds_what_savez_compressed_writes(tmp_path):
         assert [p.status for p in back] == [p.status for p in snaps]
         np.testing.assert_array_equal(back[7].occupied, snaps[7].occupied)
         np.testing.assert_array_equal(back[39].obstacles, snaps[39].obstacles)
+
+
+def _plan_with_path():
+    from planner.records import Plan, PlanStatus, RefinedPath, StageTimes
+
+    s = np.linspace(10.0, 110.0, 21)
+    path = RefinedPath(s=s, l=0.01 * s, dl=np.full_like(s, 0.01), ddl=np.sin(s) * 1e-3,
+                       dddl=np.zeros_like(s))
+    return Plan(planner="proposed", status=PlanStatus.OK, message="", grid=None, rough=None,
+                corridor=None, path=path, times=StageTimes())
+
+
+def test_plans_keep_the_refined_path_derivatives(tmp_path):
+    plan = _plan_with_path()
+    snap = PlanSnapshot.from_plan(0.1, 10.0, 0.0, plan, np.zeros((0, 6)))
+    write_plans(tmp_path / "plans.npz", [snap])
+    (back,) = read_plans(tmp_path / "plans.npz")
+    np.testing.assert_array_equal(back.path_dl, plan.path.dl)
+    np.testing.assert_array_equal(back.path_ddl, plan.path.ddl)
+
+
+def test_plans_written_before_the_derivatives_read_them_empty(tmp_path):
+    snap = PlanSnapshot.from_plan(0.1, 10.0, 0.0, _plan_with_path(), np.zeros((0, 6)))
+    write_plans(tmp_path / "new.npz", [snap])
+    with np.load(tmp_path / "new.npz") as data:
+        old = {k: data[k] for k in data.files if not k.endswith(("_path_dl", "_path_ddl"))}
+    np.savez_compressed(tmp_path / "old.npz", **old)
+    (back,) = read_plans(tmp_path / "old.npz")
+    assert back.path_dl.size == 0 and back.path_ddl.size == 0
+    np.testing.assert_array_equal(back.path_l, snap.path_l)
+    # a required array missing is still an error naming the file
+    del old["c0_path_l"]
+    np.savez_compressed(tmp_path / "broken.npz", **old)
+    with pytest.raises(RunFolderError, match=r"broken\.npz: unreadable"):
+        read_plans(tmp_path / "broken.npz")
