@@ -6,8 +6,8 @@ figure includes the interpreter's own start and exit. The child also reports its
 
 * ``cli``: ``testbench.cli`` (argument parsing, scenarios, planners, vehicles, FMPy);
 * ``loop``: ``testbench.cosim`` (the co-simulation loop and the driver);
-* ``metrics``: ``testbench.metrics`` on top of those, i.e. what its own imports add
-  (``scipy.signal`` / ``scipy.stats``);
+* ``metrics``: ``testbench.metrics`` on top of those, i.e. what its own imports add (until
+  it loaded ``scipy.signal`` only when the jerk is computed, about a second here);
 * ``run``: the rest of ``testbench.run`` (the run folder writers);
 * ``fmu_load``: building (cached) and instantiating the FMU;
 * ``setup``: loading the scenario and making the planner.
