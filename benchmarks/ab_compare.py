@@ -11,10 +11,13 @@ interpreter and its installed packages. Reported are medians per side and the ra
 ref / new of the medians:
 
 * ``process_s``: the whole ``testbench run`` process (start-up, loop, metrics, writing);
+  ``process_cpu_s`` its CPU time, less sensitive to the load of a shared machine;
 * ``loop_s``: the co-simulation loop (run.json ``wall_time_s``), ``planner_s`` the planner's
   part of it and ``loop_without_planner_s`` the rest;
 * ``after_loop_s``: process minus start-up minus loop (metrics, run-folder writing, exit);
-* ``startup_s``: imports + FMU load + set-up in a fresh interpreter.
+* ``startup_s``: imports + FMU load + set-up in a fresh interpreter;
+* ``write_plans_s``, ``write_timeseries_s``, ``write_targets_s``: the run-folder writers of
+  each side rewriting that side's run folder (read back first), median of 3 writes each.
 
 The non-timing metrics of both sides' runs are compared too (``max_metric_difference``,
 relative): speed work should leave them unchanged.
@@ -26,6 +29,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -38,6 +42,29 @@ from typing import Any
 from testbench.bench_startup import startup_once
 
 REPO = Path(__file__).resolve().parent.parent
+WRITE_CODE = """
+import json, statistics, sys, tempfile, time
+from pathlib import Path
+from testbench.runfolder import read_csv, read_plans, write_csv, write_plans
+run = Path(sys.argv[1])
+plans = read_plans(run / "plans.npz")
+tables = {name: read_csv(run / f"{name}.csv", ()) for name in ("timeseries", "targets")}
+out = {}
+with tempfile.TemporaryDirectory() as tmp:
+    jobs = {"write_plans_s": lambda: write_plans(Path(tmp) / "plans.npz", plans)}
+    for name, table in tables.items():
+        jobs[f"write_{name}_s"] = (lambda name=name, table=table:
+                                   write_csv(Path(tmp) / f"{name}.csv", tuple(table), table))
+    for key, job in jobs.items():
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            job()
+            times.append(time.perf_counter() - t0)
+        out[key] = statistics.median(times)
+print(json.dumps(out))
+"""
+WRITERS = ("write_plans_s", "write_timeseries_s", "write_targets_s")
 
 
 def export(revision: str, into: Path) -> Path:
@@ -62,26 +89,35 @@ def run_once(tree: Path, args: argparse.Namespace, out: Path) -> dict[str, Any]:
     """One ``testbench run`` in ``tree``: process wall time and run.json's figures."""
     command = [sys.executable, "-m", "testbench.cli", "run", args.scenario, "--controller",
                args.controller, "--vehicle", args.vehicle, "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run(command, cwd=tree, env=_env(tree), capture_output=True, text=True,
                           check=False)
     process = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 1):
         raise RuntimeError(f"{' '.join(command)} in {tree} failed:\n{done.stderr}")
     info = json.loads((out / "run.json").read_text())
     m = info["metrics"]
     timing = set(info.get("timing_metrics", ()))
+    writing = subprocess.run([sys.executable, "-c", WRITE_CODE, str(out)], cwd=tree,
+                             env=_env(tree), capture_output=True, text=True, check=True)
     return {
-        "process_s": process, "loop_s": m["wall_time_s"], "planner_s": m["plan_time_total_s"],
+        "process_s": process,
+        "process_cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+        "loop_s": m["wall_time_s"], "planner_s": m["plan_time_total_s"],
         "metrics": {k: v for k, v in m.items() if k not in timing},
+        **json.loads(writing.stdout.strip().splitlines()[-1]),
     }
 
 
-def _max_difference(a: dict[str, float], b: dict[str, float]) -> float:
+def _max_difference(a: dict[str, float | None], b: dict[str, float | None]) -> float:
     worst = 0.0
     for key in a.keys() & b.keys():
         x, y = a[key], b[key]
-        if x != y:
+        if x != y and (x is None or y is None):
+            worst = math.inf
+        elif x != y:
             worst = max(worst, abs(x - y) / max(abs(x), abs(y)) if math.isfinite(x) else math.inf)
     return worst
 
@@ -101,11 +137,13 @@ def compare(args: argparse.Namespace) -> dict[str, Any]:
                 sample = run_once(trees[side], args, tmp / f"{side}-{repeat}")
                 startup = startup_once(cwd=trees[side], env=_env(trees[side]))
                 sample["startup_s"] = startup["total_s"]
+                sample["startup_cpu_s"] = startup["total_cpu_s"]
                 sample["startup_without_metrics_imports_s"] = (startup["total_s"]
                                                                - startup["metrics"])
                 samples[side].append(sample)
-    keys = ("process_s", "loop_s", "planner_s", "loop_without_planner_s", "after_loop_s",
-            "startup_s", "startup_without_metrics_imports_s")
+    keys = ("process_s", "process_cpu_s", "loop_s", "planner_s", "loop_without_planner_s",
+            "after_loop_s", "startup_s", "startup_cpu_s", "startup_without_metrics_imports_s",
+            *WRITERS)
     for side_samples in samples.values():
         for s in side_samples:
             s["loop_without_planner_s"] = s["loop_s"] - s["planner_s"]

@@ -19,7 +19,9 @@ shipped scenario is simulated closed loop (proposed planner, Stanley) with each 
 kind and its real-time factor (simulated seconds per wall second) reported, with the
 vehicle's bare stepping rate beside it; scenario 1, the issue's yardstick, is run
 :data:`COSIM_REPEATS` times with each vehicle and each driver, interleaved, and reported as
-medians. Last, :func:`testbench.bench_startup.measure_startup` starts fresh interpreters.
+medians, with the CPU time of each run beside its wall time (``rtf_cpu``: on a loaded
+machine an estimate of the idle real-time factor, since the loop runs on one core). Last,
+:func:`testbench.bench_startup.measure_startup` starts fresh interpreters.
 ``targets`` puts every figure the speed issue names beside its target. Nothing here is
 asserted.
 """
@@ -29,6 +31,7 @@ from __future__ import annotations
 import os
 import platform
 import statistics
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -100,12 +103,22 @@ def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, flo
     }
 
 
-def _simulate(name: str, vehicle_kind: str, controller: str) -> SimResult:
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """A closed-loop run and the CPU time [s] this process spent on it."""
+
+    result: SimResult
+    cpu_time: float
+
+
+def _simulate(name: str, vehicle_kind: str, controller: str) -> _Run:
     sc = scenarios.load(name)
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner("proposed", sc, vehicle.geometry)
     try:
-        return CoSimulation(sc, planner, vehicle, controller).run()
+        cpu0 = time.process_time()
+        result = CoSimulation(sc, planner, vehicle, controller).run()
+        return _Run(result, time.process_time() - cpu0)
     finally:
         vehicle.close()
 
@@ -119,8 +132,9 @@ def _vehicle_rate(name: str, vehicle_kind: str) -> float:
         vehicle.close()
 
 
-def _summary(results: list[SimResult]) -> dict[str, Any]:
+def _summary(runs: list[_Run]) -> dict[str, Any]:
     """Medians over repeated runs of one scenario, vehicle and driver."""
+    results = [r.result for r in runs]
     walls = [r.wall_time for r in results]
     plans = [sum(c.wall for c in r.cycles) for r in results]
     sim = results[0].sim_time
@@ -132,6 +146,8 @@ def _summary(results: list[SimResult]) -> dict[str, Any]:
         "plan_time_total_s": statistics.median(plans),
         "rtf_without_planner": statistics.median(sim / (w - p) for w, p in zip(walls, plans,
                                                                               strict=True)),
+        "cpu_time_s": statistics.median(r.cpu_time for r in runs),
+        "rtf_cpu": statistics.median(sim / r.cpu_time for r in runs),
         "runs": len(results),
     }
 
@@ -139,7 +155,7 @@ def _summary(results: list[SimResult]) -> dict[str, Any]:
 def _cosim(progress: Callable[[str], None]) -> dict[str, Any]:
     """Scenario 1 repeated with every vehicle and driver (interleaved), the other scenarios
     once with Stanley; each vehicle's bare stepping rate."""
-    runs: dict[tuple[str, str], list[SimResult]] = {}
+    runs: dict[tuple[str, str], list[_Run]] = {}
     for repeat in range(COSIM_REPEATS):
         for kind in VEHICLE_KINDS:
             for controller in CONTROLLERS:
@@ -241,17 +257,18 @@ def format_table(results: dict[str, Any]) -> str:
                      f"({r['ratio']:.2f}x)")
     lines.append("")
     lines.append("co-simulation  vehicle        driver        sim [s]  wall [s]  RTF    "
-                 "RTF w/o planner  vehicle steps/s")
+                 "RTF w/o planner  RTF (CPU time)  vehicle steps/s")
     for name, per_vehicle in results["cosim"].items():
         for kind, entry in per_vehicle.items():
             for controller, r in entry.get("by_controller", {"stanley": entry}).items():
                 lines.append(
                     f"{name:14s} {kind:14s} {controller:13s} {r['sim_time_s']:7.1f}"
                     f" {r['wall_time_s']:8.2f}  {r['rtf']:5.1f}  {r['rtf_without_planner']:15.1f}"
-                    f"  {entry['vehicle_steps_per_s']:14.0f}")
+                    f"  {r['rtf_cpu']:14.1f}  {entry['vehicle_steps_per_s']:14.0f}")
     s = results["startup"]
     lines.append("")
-    lines.append(f"start-up of testbench run: {s['total_s']:.3f} s (testbench.cli {s['cli']:.3f}"
+    lines.append(f"start-up of testbench run: {s['total_s']:.3f} s, CPU {s['total_cpu_s']:.3f} s "
+                 f"(testbench.cli {s['cli']:.3f}"
                  f", loop {s['loop']:.3f}, metrics {s['metrics']:.3f}, run {s['run']:.3f}, FMU "
                  f"{s['fmu_load']:.3f}, set-up {s['setup']:.3f}); without the metrics "
                  f"module's imports {s['without_metrics_imports_s']:.3f} s")

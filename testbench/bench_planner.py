@@ -160,24 +160,28 @@ def measure_target_scaling(
     """Cycle medians [s] of each planner on the situations ``one`` and on the same
     situations with more targets (``many``, e.g. from :func:`with_traffic`), and their ratio.
 
-    Interleaved situation by situation and planner by planner (one, then many), so the ratio
-    is measured under the same machine load. ``many_targets_not_ok_cycles`` counts the
-    cycles with many targets whose plan was a fallback or blocked.
+    Each planner is measured on its own (after one untimed pass), alternating situation by
+    situation between one and many targets, so the ratio is measured under the same machine
+    load and neither side follows another planner's cycle (whose cache footprint would slow
+    the next cycle). ``many_targets_not_ok_cycles`` counts the cycles with many targets whose
+    plan was a fallback or blocked.
     """
     if len(one) != len(many) or not one or repeats < 1 or not planners:
         raise ValueError("scaling needs planners, paired non-empty situations, repeats >= 1")
-    cycles: dict[str, tuple[list[float], list[float]]] = {n: ([], []) for n in planners}
-    not_ok = dict.fromkeys(planners, 0)
-    for _ in range(repeats):
-        for few, lots in zip(one, many, strict=True):
-            for name, planner in planners.items():
-                for inp, sink in zip((few, lots), cycles[name], strict=True):
+    out: dict[str, dict[str, float | int]] = {}
+    for name, planner in planners.items():
+        for inp in (*one, *many):
+            planner.plan(inp)
+        t_one: list[float] = []
+        t_many: list[float] = []
+        not_ok = 0
+        for _ in range(repeats):
+            for few, lots in zip(one, many, strict=True):
+                for inp, sink in ((few, t_one), (lots, t_many)):
                     t0 = time.perf_counter()
                     plan = planner.plan(inp)
                     sink.append(time.perf_counter() - t0)
-                    not_ok[name] += inp is lots and plan.status != PlanStatus.OK
-    out: dict[str, dict[str, float | int]] = {}
-    for name, (t_one, t_many) in cycles.items():
+                    not_ok += inp is lots and plan.status != PlanStatus.OK
         m_one, m_many = float(np.median(t_one)), float(np.median(t_many))
         out[name] = {
             "targets": len(many[0].obstacles),
@@ -185,6 +189,6 @@ def measure_target_scaling(
             "many_targets_cycle_median_s": m_many,
             "ratio": m_many / m_one,
             "cycles": len(t_one),
-            "many_targets_not_ok_cycles": not_ok[name],
+            "many_targets_not_ok_cycles": not_ok,
         }
     return out
