@@ -66,15 +66,17 @@ def test_targets_are_checked_in_their_direction():
 
 
 def test_startup_medians_and_the_share_without_the_metrics_imports():
-    samples = [{"total_s": total, **dict.fromkeys(STAGES, 0.01), "metrics": metrics}
-               for total, metrics in ((1.0, 0.4), (0.8, 0.5), (0.9, 0.1))]
+    samples = [{"total_s": total, "total_cpu_s": cpu, **dict.fromkeys(STAGES, 0.01),
+                "metrics": metrics}
+               for total, cpu, metrics in ((1.0, 0.5, 0.4), (0.8, 0.7, 0.5), (0.9, 0.6, 0.1))]
     m = median_startup(samples)
-    assert m["total_s"] == 0.9 and m["metrics"] == 0.4 and m["repeats"] == 3
+    assert m["total_s"] == 0.9 and m["total_cpu_s"] == 0.6 and m["metrics"] == 0.4
+    assert m["repeats"] == 3
     assert m["without_metrics_imports_s"] == pytest.approx(0.6)  # median of 0.6, 0.3, 0.8
 
 
 @pytest.mark.slow
 def test_startup_probe_stages_fit_inside_the_process():
     s = startup_once()
-    assert s["cli"] > 0.0 and s["fmu_load"] > 0.0
+    assert s["cli"] > 0.0 and s["fmu_load"] > 0.0 and s["total_cpu_s"] > 0.0
     assert sum(s[k] for k in STAGES) < s["total_s"]
