@@ -51,13 +51,14 @@ def _progress(label: str) -> Callable[[float, float], None]:
     return report
 
 
-def _run_one(scenario: Scenario, planner: str, vehicle_kind: str, fmu_map: Path | None,
+def _run_one(scenario: Scenario, planner: str, vehicle_kind: str | None, fmu_map: Path | None,
              controller: str, out_dir: Path) -> str:
     from testbench.run import execute
 
-    vehicle = make_vehicle(vehicle_kind, fmu_map)
+    spec = scenario.vehicle.overridden(vehicle_kind, fmu_map)
+    vehicle = make_vehicle(spec.kind, spec.fmu_map, dict(spec.parameters))
     try:
-        outcome = execute(scenario, planner, vehicle, vehicle_kind, controller, out_dir,
+        outcome = execute(scenario, planner, vehicle, spec.kind, controller, out_dir,
                           _progress(f"{scenario.name}/{planner}"))
     finally:
         vehicle.close()
@@ -162,8 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
         func=cmd_list)
 
     def vehicle_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--vehicle", default="twotrack-fmu",
-                       help="twotrack, twotrack-fmu or a path to an .fmu (default twotrack-fmu)")
+        p.add_argument("--vehicle", default=None,
+                       help="twotrack, twotrack-fmu or a path to an .fmu (default: the "
+                            "scenario's [vehicle] kind, else twotrack-fmu)")
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
         p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
 

@@ -75,6 +75,9 @@ def _scenario_config(scenario: Scenario) -> dict[str, Any]:
                  "segments": [dataclasses.asdict(s) for s in scenario.segments]},
         "ego": dataclasses.asdict(scenario.ego),
         "targets": [dataclasses.asdict(t) for t in scenario.targets],
+        "vehicle": {"kind": scenario.vehicle.kind,
+                    "map": str(scenario.vehicle.fmu_map) if scenario.vehicle.fmu_map else None,
+                    "parameters": dict(scenario.vehicle.parameters)},
     }
 
 

@@ -23,6 +23,7 @@ from testbench.controller_config import ControllerConfig
 from testbench.overrides import OverrideError, apply_overrides
 from testbench.road import Road, Segment
 from testbench.traffic import LaneChange, SpeedProfile, TargetSpec, Trigger
+from vehicle.params import BMW5, TUNABLE, with_tunables
 
 KMH = 1.0 / 3.6
 
@@ -56,6 +57,32 @@ class EgoSpec:
     start_speed: float
 
 
+VEHICLE_KINDS = ("twotrack", "twotrack-fmu")
+DEFAULT_VEHICLE = "twotrack-fmu"
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """The scenario's ``[vehicle]`` table: which vehicle to drive and its parameters.
+
+    ``kind`` is ``twotrack``, ``twotrack-fmu`` or the path of a user FMU (resolved against the
+    scenario file's folder); ``fmu_map`` is that FMU's mapping file. ``parameters`` are the
+    shipped models' tunables (``mass``, ``steering_ratio``, ``mu``) or a user FMU's variables,
+    passed to :func:`vehicle.factory.make_vehicle`.
+    """
+
+    kind: str = DEFAULT_VEHICLE
+    fmu_map: Path | None = None
+    parameters: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+
+    def overridden(self, kind: str | None, fmu_map: Path | None) -> VehicleSpec:
+        """This spec with the command line's ``--vehicle`` / ``--fmu-map`` applied (None keeps
+        the scenario's); the parameters are kept."""
+        if kind is None:
+            return self if fmu_map is None else VehicleSpec(self.kind, fmu_map, self.parameters)
+        return VehicleSpec(kind, fmu_map, self.parameters)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A parsed, validated scenario."""
@@ -75,6 +102,7 @@ class Scenario:
     planner_overrides: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({})
     )
+    vehicle: VehicleSpec = field(default_factory=VehicleSpec)
 
     def road(self) -> Road:
         """The scenario's road."""
@@ -259,12 +287,13 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
                 raise planner_raw.error(kind, "expected a table of planner config fields")
             planner_overrides[kind] = MappingProxyType(sub)
     planner_raw.finish()
+    vehicle = _vehicle(top.table("vehicle"), path.parent)
     top.finish()
     scenario = Scenario(
         name=name, path=path, description=description, seed=seed, duration=duration,
         rates=rates, segments=segments, n_lanes=n_lanes, lane_width=lane_width, ego=ego,
         targets=targets, controller=controller,
-        planner_overrides=MappingProxyType(planner_overrides),
+        planner_overrides=MappingProxyType(planner_overrides), vehicle=vehicle,
     )
     _check_start_overlap(scenario)
     _check_planner_overrides(scenario)
@@ -355,6 +384,51 @@ def _target(t: _Table, lane: Callable[[_Table, str], int]) -> TargetSpec:
         c.finish()
     t.finish()
     return TargetSpec(tid, target_lane, s0, speed, length, width, profile, tuple(changes))
+
+
+def _vehicle(t: _Table, folder: Path) -> VehicleSpec:
+    """The ``[vehicle]`` table: ``kind``, or ``fmu`` (+ ``map``), and ``parameters``."""
+    kind_raw, fmu_raw = t.raw("kind", False), t.raw("fmu", False)
+    if kind_raw is not None and fmu_raw is not None:
+        raise t.error("fmu", "either kind or fmu, not both")
+    map_path = None
+    if fmu_raw is not None:
+        fmu = _existing_file(t, "fmu", folder, ".fmu", "an FMI 2.0 co-simulation .fmu file")
+        kind = str(fmu)
+        if t.raw("map", False) is not None:
+            map_path = _existing_file(t, "map", folder, ".toml", "a signal mapping .toml file")
+    else:
+        kind = t.string("kind", DEFAULT_VEHICLE)
+        if kind not in VEHICLE_KINDS:
+            raise t.error("kind", f"one of {', '.join(VEHICLE_KINDS)} (or fmu = \"path.fmu\"), "
+                                  f"got {kind!r}")
+        if t.raw("map", False) is not None:
+            raise t.error("map", "a mapping file goes with fmu = \"path.fmu\" only")
+    p = _Table(t.file, t.key("parameters"), t.raw("parameters", False) or {})
+    parameters = {name: p.number(name) for name in p.data}
+    p.finish()
+    if kind in VEHICLE_KINDS:
+        _check_tunables(p, parameters)
+    t.finish()
+    return VehicleSpec(kind, map_path, MappingProxyType(parameters))
+
+
+def _existing_file(t: _Table, name: str, folder: Path, suffix: str, expect: str) -> Path:
+    path = folder / t.string(name)
+    if path.suffix.lower() != suffix or not path.is_file():
+        raise t.error(name, f"{expect} (relative to the scenario file); {path} is not one")
+    return path
+
+
+def _check_tunables(p: _Table, parameters: dict[str, float]) -> None:
+    """The shipped models' tunables: known names, values the vehicle model accepts."""
+    for name, value in parameters.items():
+        if name not in TUNABLE:
+            raise p.error(name, f"unknown vehicle parameter; expected one of {', '.join(TUNABLE)}")
+        try:
+            with_tunables(BMW5, {name: value})
+        except ValueError as exc:
+            raise p.error(name, f"a value the vehicle model accepts ({exc})") from None
 
 
 def _numbers(t: _Table, name: str) -> list[float]:
