@@ -155,6 +155,43 @@ def cmd_fmu(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Many runs from one sweep file on Dask distributed, with a verdict per run."""
+    from testbench.sweep.command import SweepOptions, run_sweep
+
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--workers sizes the embedded cluster; with --scheduler the "
+                         "cluster's own workers run the sweep")
+    outcome = run_sweep(Path(args.sweep), SweepOptions(
+        out=Path(args.out) if args.out else None, workers=args.workers,
+        scheduler=args.scheduler, resume=args.resume, keep=args.keep, timeout=args.timeout))
+    state = "interrupted" if outcome.interrupted else "done"
+    sys.stderr.write(f"sweep {state}: {outcome.finished} of {outcome.total} runs, "
+                     f"{outcome.passed} passed; results in {outcome.folder}\n")
+    all_passed = not outcome.interrupted and outcome.passed == outcome.total
+    return EXIT_OK if all_passed else EXIT_RUN_FAILED
+
+
+def cmd_sweep_report(args: argparse.Namespace) -> int:
+    """The sweep report (PNG + PDF) from a sweep folder's results."""
+    from testbench.sweep.command import REPORT, build_sweep_report
+
+    folder = Path(args.sweep_dir)
+    pdf = build_sweep_report(folder, Path(args.out) if args.out else folder / REPORT)
+    sys.stderr.write(f"sweep report written to {pdf}\n")
+    return EXIT_OK
+
+
+def _positive(kind: type[int] | type[float]) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+        return value
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = _Parser(prog="testbench", description=__doc__.splitlines()[0])
@@ -198,6 +235,26 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
     bench.add_argument("--json", action="store_true", help="JSON alone on stdout")
     bench.set_defaults(func=cmd_bench)
+
+    sweep = sub.add_parser("sweep", help="many runs from a sweep file, on Dask distributed")
+    sweep.add_argument("sweep", help="sweep file (TOML, see docs/sweeps.md)")
+    sweep.add_argument("--workers", type=_positive(int), default=None,
+                       help="worker processes of the embedded cluster (default: one per core)")
+    sweep.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="submit to this running Dask scheduler instead")
+    sweep.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/NAME)")
+    sweep.add_argument("--resume", action="store_true",
+                       help="finish the sweep in --out, skipping the runs already there")
+    sweep.add_argument("--keep", choices=("full", "summary"), default="full",
+                       help="summary: keep only run.json of each run (default full)")
+    sweep.add_argument("--timeout", type=_positive(float), default=600.0, metavar="S",
+                       help="wall-time limit of each run [s] (default 600)")
+    sweep.set_defaults(func=cmd_sweep)
+
+    sweep_report = sub.add_parser("sweep-report", help="PNG figures + PDF of a sweep folder")
+    sweep_report.add_argument("sweep_dir")
+    sweep_report.add_argument("--out", default=None, help="default SWEEP_DIR/report")
+    sweep_report.set_defaults(func=cmd_sweep_report)
 
     fmu = sub.add_parser("fmu", help="build or check an FMU")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)

@@ -476,3 +476,8 @@ def _check_planner_overrides(sc: Scenario) -> None:
 
     for kind in sc.planner_overrides:
         sc.planner_config(kind, PLANNERS[kind].default_config())
+
+
+TomlTable = _Table
+"""Typed, checked access to one TOML table; its errors are :class:`ScenarioError`
+(``file: key: expectation``). Sweep files (:mod:`testbench.sweep.spec`) are read with it too."""

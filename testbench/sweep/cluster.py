@@ -1,0 +1,172 @@
+"""Execute a sweep's runs on Dask distributed: the one module that talks to the cluster.
+
+By default an embedded :class:`distributed.LocalCluster` with one single-threaded worker
+process per core; with ``scheduler="tcp://HOST:PORT"`` a running cluster (``dask scheduler``
+and ``dask worker`` processes). Each run is one task, :func:`testbench.sweep.task.run_one`,
+submitted with ``pure=False`` (a run is executed, never deduplicated). Results are gathered
+with :func:`distributed.as_completed`, in completion order, and returned sorted by run id.
+
+Failures never stop the sweep:
+
+* a run that raises becomes status ``error`` on the worker (:mod:`testbench.sweep.task`);
+* a worker that dies (killed, out of memory, a crashing FMU) while running a task: the
+  scheduler runs the task again on another worker once (``allowed-failures`` =
+  :data:`WORKER_RETRIES`, set on the embedded cluster's scheduler; an external scheduler
+  uses its own setting, ``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1 dask scheduler``),
+  and when that worker dies too, the future raises :class:`distributed.KilledWorker` and
+  the run becomes status ``worker_lost``;
+* Ctrl-C: the futures not yet done are cancelled, the cluster is closed and the results
+  gathered so far are returned with ``interrupted=True``. The embedded cluster's worker
+  processes are started with SIGINT ignored, so a Ctrl-C at the terminal (sent to the whole
+  process group) reaches the client alone.
+
+Workers write the run folders under ``runs_dir``, which must be the same path on every
+worker (a shared file system for a cluster of several machines).
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from distributed import Client, KilledWorker, LocalCluster, as_completed
+
+from testbench.sweep.runs import RunSpec
+from testbench.sweep.task import ERROR, WORKER_LOST, RunResult, run_one
+
+WORKER_RETRIES = 1
+CONNECT_TIMEOUT = 10.0  # [s] to reach an external scheduler and to see its first worker
+
+
+class ClusterError(ValueError):
+    """The scheduler address is wrong or nothing answers there (exit status 2)."""
+
+
+@dataclass(frozen=True)
+class ClusterInfo:
+    """Where the runs went: scheduler address, workers at the start, whether the cluster was
+    embedded, and how often the scheduler reruns a task whose worker died."""
+
+    address: str
+    workers: int
+    embedded: bool
+    worker_retries: int
+
+
+@dataclass(frozen=True)
+class Execution:
+    """The results of the runs that finished (sorted by run id), the cluster, and whether
+    Ctrl-C stopped the execution before every run finished."""
+
+    results: tuple[RunResult, ...]
+    cluster: ClusterInfo
+    interrupted: bool
+
+
+@contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored while worker processes are started: they inherit it (Python installs
+    its KeyboardInterrupt handler only where SIGINT is not ignored)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
+def connect(workers: int | None = None, scheduler: str | None = None
+            ) -> Iterator[tuple[Client, bool]]:
+    """A client of an embedded LocalCluster with ``workers`` processes (default: one per
+    core), or of the running scheduler at ``scheduler``; and whether it is embedded."""
+    if scheduler is None:
+        with _sigint_ignored():
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.ERROR,
+                scheduler_kwargs={"allowed_failures": WORKER_RETRIES},
+            )
+        with cluster, Client(cluster) as client:
+            yield client, True
+        return
+    if not scheduler.startswith("tcp://"):
+        raise ClusterError(f"--scheduler {scheduler}: expected an address tcp://HOST:PORT")
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        raise ClusterError(f"--scheduler {scheduler}: no Dask scheduler answered ({exc}); "
+                           "start one with `dask scheduler`") from None
+    with client:
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+        except TimeoutError:
+            raise ClusterError(f"--scheduler {scheduler}: the scheduler has no worker; start "
+                               f"some with `dask worker {scheduler}`") from None
+        yield client, False
+
+
+def _allowed_failures(dask_scheduler: object) -> int:
+    return int(dask_scheduler.allowed_failures)  # type: ignore[attr-defined]
+
+
+def _result(future: object, run: RunSpec, retries: int) -> RunResult:
+    """The future's RunResult; a dead worker or a failure to ship the task becomes a row."""
+    try:
+        result = future.result()  # type: ignore[attr-defined]
+    except KilledWorker as exc:
+        return RunResult(run.run_id, WORKER_LOST, f"the worker running it died "
+                         f"{retries + 1} times ({exc})")  # fmt: skip
+    except Exception as exc:  # e.g. the task could not be sent or its result not returned
+        return RunResult(run.run_id, ERROR, f"{type(exc).__name__}: {exc}")
+    assert isinstance(result, RunResult)
+    return result
+
+
+def execute_runs(
+    runs: Sequence[RunSpec],
+    runs_dir: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    keep: str = "full",
+    timeout: float | None = None,
+    on_result: Callable[[RunSpec, RunResult], None] | None = None,
+) -> Execution:
+    """Execute ``runs`` on Dask, each into ``runs_dir / run_id``; return every result.
+
+    ``workers`` sizes the embedded cluster (ignored with ``scheduler``); ``keep`` is
+    ``"full"`` (whole run folders) or ``"summary"`` (run.json only); ``timeout`` is each
+    run's wall-time limit [s]. ``on_result`` is called in the client as each run finishes
+    (in completion order), e.g. for a progress bar.
+    """
+    runs_dir = runs_dir.resolve()
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    by_id = {run.run_id: run for run in runs}
+    results: list[RunResult] = []
+    interrupted = False
+    with connect(workers, scheduler) as (client, embedded):
+        retries = client.run_on_scheduler(_allowed_failures)
+        info = ClusterInfo(str(client.scheduler.address), len(client.nthreads()), embedded,
+                           retries)
+        futures = {client.submit(run_one, run, runs_dir, keep, timeout, pure=False): run.run_id
+                   for run in runs}
+        try:
+            for future in as_completed(futures):
+                run = by_id[futures[future]]
+                result = _result(future, run, retries)
+                results.append(result)
+                if on_result is not None:
+                    on_result(run, result)
+        except KeyboardInterrupt:
+            interrupted = True
+            client.cancel([f for f in futures if not f.done()])
+    results.sort(key=lambda r: r.run_id)
+    return Execution(tuple(results), info, interrupted)
