@@ -11,10 +11,14 @@ Failures never stop the sweep:
 * a run that raises becomes status ``error`` on the worker (:mod:`testbench.sweep.task`);
 * a worker that dies (killed, out of memory, a crashing FMU) while running a task: the
   scheduler runs the task again on another worker once (``allowed-failures`` =
-  :data:`WORKER_RETRIES`, set on the embedded cluster's scheduler; an external scheduler
-  uses its own setting, ``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1 dask scheduler``),
-  and when that worker dies too, the future raises :class:`distributed.KilledWorker` and
-  the run becomes status ``worker_lost``;
+  :data:`WORKER_RETRIES`), and when that worker dies too, the future raises
+  :class:`distributed.KilledWorker` and the run becomes status ``worker_lost``. The
+  embedded scheduler also sends each worker one task at a time (``worker-saturation`` 1.0,
+  not Dask's default 1.1 that queues a second one on it), so a dying worker takes only the
+  run it was executing with it. An external scheduler has its own settings: start it with
+  ``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1
+  DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0 dask scheduler`` for the same
+  behaviour (``sweep.json`` records the scheduler's ``allowed-failures``);
 * Ctrl-C: the futures not yet done are cancelled, the cluster is closed and the results
   gathered so far are returned with ``interrupted=True``. The embedded cluster's worker
   processes are started with SIGINT ignored, so a Ctrl-C at the terminal (sent to the whole
@@ -34,12 +38,14 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import dask
 from distributed import Client, KilledWorker, LocalCluster, as_completed
 
 from testbench.sweep.runs import RunSpec
 from testbench.sweep.task import ERROR, WORKER_LOST, RunResult, run_one
 
 WORKER_RETRIES = 1
+EMBEDDED_SCHEDULER = {"distributed.scheduler.worker-saturation": 1.0}
 CONNECT_TIMEOUT = 10.0  # [s] to reach an external scheduler and to see its first worker
 
 
@@ -88,7 +94,7 @@ def connect(workers: int | None = None, scheduler: str | None = None
     """A client of an embedded LocalCluster with ``workers`` processes (default: one per
     core), or of the running scheduler at ``scheduler``; and whether it is embedded."""
     if scheduler is None:
-        with _sigint_ignored():
+        with _sigint_ignored(), dask.config.set(EMBEDDED_SCHEDULER):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
                 dashboard_address=None, silence_logs=logging.ERROR,
