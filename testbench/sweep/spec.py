@@ -109,6 +109,9 @@ def parse_sweep(data: dict[str, Any], path: Path) -> SweepSpec:
     parameters = _parameters(top, bases, vehicles)
     stochastic = any(p.stochastic for p in parameters)
     if stochastic:
+        if top.raw("samples", False) is None:
+            raise top.error("samples", "required with a stochastic parameter: the number of "
+                                       "draws (>= 1)")
         samples = top.integer("samples", None, lambda v: v >= 1,
                               "the number of draws (>= 1) of the stochastic parameters")
     elif top.raw("samples", False) is not None:
