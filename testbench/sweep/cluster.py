@@ -97,7 +97,7 @@ def connect(workers: int | None = None, scheduler: str | None = None
         with _sigint_ignored(), dask.config.set(EMBEDDED_SCHEDULER):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR,
+                dashboard_address=":0", silence_logs=logging.ERROR,
                 scheduler_kwargs={"allowed_failures": WORKER_RETRIES},
             )
         with cluster, Client(cluster) as client:
@@ -129,7 +129,7 @@ def _result(future: object, run: RunSpec, retries: int) -> RunResult:
         result = future.result()  # type: ignore[attr-defined]
     except KilledWorker as exc:
         return RunResult(run.run_id, WORKER_LOST, f"the worker running it died "
-                         f"{retries + 1} times ({exc})")  # fmt: skip
+                         f"{retries + 1} times (KilledWorker: {exc})")  # fmt: skip
     except Exception as exc:  # e.g. the task could not be sent or its result not returned
         return RunResult(run.run_id, ERROR, f"{type(exc).__name__}: {exc}")
     assert isinstance(result, RunResult)
@@ -174,5 +174,8 @@ def execute_runs(
         except KeyboardInterrupt:
             interrupted = True
             client.cancel([f for f in futures if not f.done()])
+            got = {r.run_id for r in results}
+            results.extend(_result(f, by_id[run_id], retries) for f, run_id in futures.items()
+                           if f.status == "finished" and run_id not in got)
     results.sort(key=lambda r: r.run_id)
     return Execution(tuple(results), info, interrupted)

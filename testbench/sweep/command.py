@@ -160,7 +160,12 @@ def run_sweep(sweep_file: Path, options: SweepOptions) -> SweepOutcome:
                                  timeout=options.timeout, on_result=update)
     finally:
         bar.close()
-    results = sorted(kept + list(execution.results), key=lambda r: r.run_id)
+    results = kept + list(execution.results)
+    if execution.interrupted:  # runs whose folder was committed as Ctrl-C came
+        got = {r.run_id for r in results}
+        results += [r for run in todo if run.run_id not in got
+                    and (r := finished(runs_dir, run.run_id)) is not None]
+    results.sort(key=lambda r: r.run_id)
     description["executions"].append({
         "cluster": dataclasses.asdict(execution.cluster), "resumed": len(kept),
         "executed": len(execution.results), "interrupted": execution.interrupted,
