@@ -12,13 +12,15 @@ Each repeat measures, interleaved so that a noisy machine slows all alike:
   sequentially in this process, into a temporary folder (the runs' own work);
 * ``sweep1_s`` / ``sweep2_s``: ``execute_runs`` of the same runs on a new LocalCluster with
   1 / 2 workers, cluster start and shutdown included;
-* ``cluster1_s`` / ``cluster2_s``: ``execute_runs`` of no run: the cluster's start and
-  shutdown alone.
+* ``start1_s`` / ``start2_s``: ``execute_runs`` of the first 1 / 2 runs (one per worker) on
+  a new cluster: its start, each worker's process start and imports, one run each, shutdown.
 
-Reported (medians over repeats): the throughput ratio ``(sweep1 - cluster1) / (sweep2 -
-cluster2)`` (the acceptance asks >= 1.8 on an idle 2-core machine) and the per-run overhead
-``(sweep1 - cluster1 - inprocess) / inprocess`` (asked <= 10 %), both also with the cluster
-start included. The first repeat is preceded by one unmeasured in-process run (imports).
+The difference ``sweep - start`` is what the remaining 19 / 18 runs cost once the cluster
+and its workers are up. Reported (medians over repeats): the throughput ratio
+``(18 / (sweep2 - start2)) / (19 / (sweep1 - start1))`` (the acceptance asks >= 1.8 on an
+idle 2-core machine) and the per-run overhead ``((sweep1 - start1) / 19) / (inprocess /
+20) - 1`` (asked <= 10 %); with the start included, ``sweep1 / sweep2`` and ``sweep1 /
+inprocess - 1``. One unmeasured in-process run precedes the first repeat (imports).
 """
 
 from __future__ import annotations
@@ -86,16 +88,16 @@ def measure(repeats: int, duration: float, progress: bool = True) -> dict[str, o
     """Interleaved measurements and their medians (see the module docstring)."""
     runs = bench_runs(duration)
     samples: dict[str, list[float]] = {k: [] for k in (
-        "inprocess_s", "sweep1_s", "sweep2_s", "cluster1_s", "cluster2_s")}
+        "inprocess_s", "sweep1_s", "start1_s", "sweep2_s", "start2_s")}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         root = Path(tmp)
         in_process(runs[:1], root / "warmup")
         for k in range(repeats):
             steps = (("inprocess_s", lambda d: in_process(runs, d)),
                      ("sweep1_s", lambda d: on_cluster(runs, d, 1)),
-                     ("cluster1_s", lambda d: on_cluster((), d, 1)),
+                     ("start1_s", lambda d: on_cluster(runs[:1], d, 1)),
                      ("sweep2_s", lambda d: on_cluster(runs, d, 2)),
-                     ("cluster2_s", lambda d: on_cluster((), d, 2)))
+                     ("start2_s", lambda d: on_cluster(runs[:2], d, 2)))
             for name, step in steps:
                 folder = root / f"{name}-{k}"
                 samples[name].append(step(folder))
@@ -104,16 +106,19 @@ def measure(repeats: int, duration: float, progress: bool = True) -> dict[str, o
                     sys.stderr.write(f"repeat {k + 1}/{repeats} {name}: "
                                      f"{samples[name][-1]:.2f} s\n")
     m = {name: statistics.median(values) for name, values in samples.items()}
-    work1, work2 = m["sweep1_s"] - m["cluster1_s"], m["sweep2_s"] - m["cluster2_s"]
+    n = len(runs)
+    per_run1 = (m["sweep1_s"] - m["start1_s"]) / (n - 1)
+    per_run2 = (m["sweep2_s"] - m["start2_s"]) / (n - 2)
+    inprocess = m["inprocess_s"] / n
     return {
-        "runs": len(runs), "duration_s": duration, "repeats": repeats,
+        "runs": n, "duration_s": duration, "repeats": repeats,
         "cpu_count": os.cpu_count(), "load_average": list(os.getloadavg()),
         "medians": m, "samples": samples,
-        "throughput_ratio_2_to_1": work1 / work2,
+        "per_run_s": {"inprocess": inprocess, "workers1": per_run1, "workers2": per_run2},
+        "throughput_ratio_2_to_1": per_run1 / per_run2,
         "throughput_ratio_2_to_1_with_start": m["sweep1_s"] / m["sweep2_s"],
-        "overhead_per_run": (work1 - m["inprocess_s"]) / m["inprocess_s"],
-        "overhead_per_run_with_start": (m["sweep1_s"] - m["inprocess_s"]) / m["inprocess_s"],
-        "inprocess_per_run_s": m["inprocess_s"] / len(runs),
+        "overhead_per_run": per_run1 / inprocess - 1.0,
+        "overhead_per_run_with_start": m["sweep1_s"] / m["inprocess_s"] - 1.0,
     }
 
 

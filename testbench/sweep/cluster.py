@@ -21,8 +21,8 @@ Failures never stop the sweep:
   behaviour (``sweep.json`` records the scheduler's ``allowed-failures``);
 * Ctrl-C: the futures not yet done are cancelled, the cluster is closed and the results
   gathered so far are returned with ``interrupted=True``. The embedded cluster's worker
-  processes are started with SIGINT ignored, so a Ctrl-C at the terminal (sent to the whole
-  process group) reaches the client alone.
+  processes ignore SIGINT (:class:`IgnoreSigint`, applied to restarted workers too), so a
+  Ctrl-C at the terminal (sent to the whole process group) reaches the client alone.
 
 Workers write the run folders under ``runs_dir``, which must be the same path on every
 worker (a shared file system for a cluster of several machines).
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import dask
-from distributed import Client, KilledWorker, LocalCluster, as_completed
+from distributed import Client, KilledWorker, LocalCluster, WorkerPlugin, as_completed
 
 from testbench.sweep.runs import RunSpec
 from testbench.sweep.task import ERROR, WORKER_LOST, RunResult, run_one
@@ -74,18 +74,15 @@ class Execution:
     interrupted: bool
 
 
-@contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored while worker processes are started: they inherit it (Python installs
-    its KeyboardInterrupt handler only where SIGINT is not ignored)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+class IgnoreSigint(WorkerPlugin):
+    """Makes an embedded cluster's worker process ignore SIGINT (set up in the worker's
+    main thread, on every worker that joins, restarted ones included)."""
+
+    def setup(self, worker: object) -> None:
+        """Ignore SIGINT from now on in this worker process."""
+        del worker
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager
@@ -94,13 +91,14 @@ def connect(workers: int | None = None, scheduler: str | None = None
     """A client of an embedded LocalCluster with ``workers`` processes (default: one per
     core), or of the running scheduler at ``scheduler``; and whether it is embedded."""
     if scheduler is None:
-        with _sigint_ignored(), dask.config.set(EMBEDDED_SCHEDULER):
+        with dask.config.set(EMBEDDED_SCHEDULER):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
                 dashboard_address=":0", silence_logs=logging.ERROR,
                 scheduler_kwargs={"allowed_failures": WORKER_RETRIES},
             )
         with cluster, Client(cluster) as client:
+            client.register_plugin(IgnoreSigint(), name="ignore-sigint")
             yield client, True
         return
     if not scheduler.startswith("tcp://"):

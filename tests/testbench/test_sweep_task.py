@@ -3,6 +3,7 @@ is committed whole, a timeout keeps what the run had, and ``--resume`` keeps onl
 ended on their own."""
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -36,3 +37,29 @@ def test_a_finished_run_is_kept_on_resume_with_its_metrics(tmp_path):
     assert finished(tmp_path, run.run_id) == result
     (tmp_path / run.run_id / "run.json").write_text('{"status": "compl')  # truncated
     assert finished(tmp_path, run.run_id) is None
+
+
+FIXTURES = Path(__file__).resolve().parents[1] / "vehicle" / "fixtures"
+
+
+def test_a_user_fmu_on_the_vehicles_axis_runs_through_its_mapping(tmp_path):
+    from fmus.build import build_fmu_from_sources
+    from testbench.scenario import ScenarioError
+    from testbench.sweep.spec import parse_sweep
+
+    build_fmu_from_sources(FIXTURES / "bicycle_fmu", "bicycle", tmp_path / "bicycle.fmu")
+    shutil.copy(FIXTURES / "bicycle_map.toml", tmp_path / "map.toml")
+    data = {"base": str(SMOKE.parent / "scenarios" / "short_overtake.toml"),
+            "controllers": ["pure-pursuit"],
+            "vehicles": ["twotrack", {"fmu": "bicycle.fmu", "map": "map.toml"}]}
+    runs = resolve(parse_sweep(data, tmp_path / "s.toml"))
+    assert [r.vehicle for r in runs] == ["twotrack", "bicycle.fmu"]
+    assert runs[1].parse().vehicle.fmu_map == tmp_path / "map.toml"
+    result = run_one(runs[1], tmp_path / "runs", keep="summary")
+    assert result.status == "completed", result.message
+    info = json.loads((tmp_path / "runs" / runs[1].run_id / "run.json").read_text())
+    assert info["vehicle"] == "bicycle.fmu"
+    assert info["config"]["vehicle"]["geometry"]["length"] == 4.5  # the mapping's geometry
+    swept = {**data, "parameters": [{"key": "vehicle.mu", "values": [0.8]}]}
+    with pytest.raises(ScenarioError, match="parameter 'mu' is not a variable of the FMU"):
+        resolve(parse_sweep(swept, tmp_path / "s.toml"))
