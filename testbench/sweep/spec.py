@@ -134,9 +134,9 @@ def _bases(top: TomlTable, folder: Path) -> tuple[BaseScenario, ...]:
     if len(set(labels)) != len(labels):
         raise top.error("base", "each scenario once")
     out = []
+    ships = scenarios.shipped()
     for i, label in enumerate(labels):
         key = "base" if isinstance(raw, str) else f"base[{i}]"
-        ships = scenarios.shipped()
         path = ships.get(label, folder / label)
         if path.suffix != ".toml" or not path.is_file():
             raise ScenarioError(top.file, key, f"a shipped scenario ({', '.join(ships)}) or a "
