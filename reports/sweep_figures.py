@@ -218,6 +218,7 @@ def failing_region_figure(table: Table, keys: Sequence[str]) -> Figure:
             ax.set_title(planner, fontsize="medium")
             ax.grid(True, alpha=0.3)
     if mappable is not None:
-        fig.colorbar(mappable, ax=axes, label="fraction of runs failing", shrink=0.8)
+        fig.colorbar(mappable, ax=axes, label="fraction of runs failing",
+                     shrink=min(0.8, 2.0 / len(pairs)))
     fig.suptitle("Failing region of the parameter space", fontsize="medium")
     return fig
