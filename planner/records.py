@@ -27,6 +27,7 @@ class PlanStatus(StrEnum):
     OK = "ok"  # a fresh plan inside a feasible corridor
     FALLBACK = "fallback"  # QP infeasible / failed: previous plan shifted, or keep lane
     BLOCKED = "blocked"  # no collision-free rough path: keep lane and request a stop
+    ERROR = "error"  # the planner raised or its plan was unusable: the guard's fallback
 
 
 class PlannerInputError(ValueError):

@@ -8,3 +8,5 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -e ".[test]"
+# the example planner plug-in (examples/my_planner), which the tests drive through the CLI
+.venv/bin/python -m pip install --quiet -e examples/my_planner

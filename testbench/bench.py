@@ -25,7 +25,7 @@ from typing import Any
 from testbench import scenario as scenarios
 from testbench.bench_planner import measure_planners, scenario1_situations
 from testbench.cosim import CoSimulation
-from testbench.planners import PLANNERS
+from testbench.planners import SHIPPED as PLANNERS
 from testbench.run import make_planner
 from vehicle.factory import make_vehicle
 from vehicle.throughput import steps_per_second

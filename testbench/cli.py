@@ -17,7 +17,7 @@ from pathlib import Path
 from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
-from testbench.planners import PLANNERS
+from testbench.planners import SHIPPED, folder_name, load_factory
 from testbench.scenario import Scenario
 from vehicle.factory import make_vehicle
 from vehicle.fmu_check import check_fmu
@@ -86,20 +86,26 @@ def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario into one run folder."""
     scenario = _with_seed(scenarios.load(args.scenario), args.seed)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name / args.planner
+    load_factory(args.planner)  # an unknown planner is bad input before any work starts
+    out = Path(args.out) if args.out else Path("runs") / scenario.name / folder_name(args.planner)
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Both planners on each scenario, then the report."""
+    """The planners (by default the shipped pair) on each scenario, then the report."""
     loaded = [scenarios.load(name) for name in args.scenarios]
+    planners = [name for name in args.planners.split(",") if name]
+    if not planners:
+        raise UsageError(f"--planners {args.planners!r}: expected comma-separated planner names")
+    for planner in planners:
+        load_factory(planner)
     out = Path(args.out)
     failed = False
     run_dirs = []
     for scenario in loaded:
-        for planner in PLANNERS:
-            run_dir = out / scenario.name / planner
+        for planner in planners:
+            run_dir = out / scenario.name / folder_name(planner)
             status = _run_one(scenario, planner, args.vehicle, args.fmu_map, args.controller,
                               run_dir)
             failed = failed or status != "completed"
@@ -174,7 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one scenario")
     run.add_argument("scenario", help="shipped name or path to a TOML file")
-    run.add_argument("--planner", default="proposed", choices=list(PLANNERS))
+    run.add_argument("--planner", default="proposed",
+                     help="a registered planner (entry-point group frenet_mpc_testbench.planners) "
+                          "or package.module:Factory (default proposed)")
     vehicle_options(run)
     run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
     run.add_argument("--seed", type=int, default=None)
@@ -182,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     compare = sub.add_parser("compare", help="both planners on each scenario + report")
     compare.add_argument("scenarios", nargs="+")
+    compare.add_argument("--planners", default=",".join(SHIPPED),
+                         help=f"comma-separated planners to run (default {','.join(SHIPPED)})")
     compare.add_argument("--out", default="runs/compare")
     vehicle_options(compare)
     snapshot_option(compare)

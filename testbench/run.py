@@ -12,9 +12,11 @@ from typing import Any
 import numpy as np
 
 from planner.interface import Planner
+from planner.records import PlanStatus
 from testbench import metrics as run_metrics
 from testbench.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, CoSimulation, Progress, SimResult
-from testbench.planners import PLANNERS
+from testbench.planner_guard import GuardConfig, GuardedPlanner
+from testbench.planners import default_config, load_factory
 from testbench.runfolder import (
     PLAN_TIMES_COLUMNS,
     PLAN_TIMES_CSV,
@@ -58,13 +60,19 @@ def package_versions() -> dict[str, str]:
 def make_planner(
     kind: str, scenario: Scenario, geometry: VehicleGeometry | None = None
 ) -> tuple[Planner, Any]:
-    """The planner ``kind`` fitted to the vehicle's ``geometry`` (when given) and then
-    configured with the scenario's overrides, and its config."""
-    if kind not in PLANNERS:
-        raise ValueError(f"planner {kind!r} is unknown; expected one of {', '.join(PLANNERS)}")
-    entry = PLANNERS[kind]
-    config = scenario.planner_config(kind, entry.default_config(geometry))
-    return entry.make(config), config
+    """The planner ``kind`` (a registered name or ``package.module:Factory``) fitted to the
+    vehicle's ``geometry`` (when given), configured with the scenario's overrides and wrapped
+    in the planner guard (time budget: one planning period), and its config."""
+    config = scenario.planner_config(kind, default_config(kind, geometry))
+    guard = GuardConfig(time_budget=1.0 / scenario.rates.planner_hz)
+    return GuardedPlanner(load_factory(kind).make(config), guard), config
+
+
+def guard_summary(result: SimResult) -> tuple[int, str | None]:
+    """Cycles whose plan the guard replaced, and the first such cycle's time and message."""
+    errors = [c for c in result.cycles if c.plan.status is PlanStatus.ERROR]
+    first = f"t = {errors[0].t:.2f} s: {errors[0].plan.message}" if errors else None
+    return len(errors), first
 
 
 def _scenario_config(scenario: Scenario) -> dict[str, Any]:
@@ -91,10 +99,12 @@ def execute(
     planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
     metrics = run_metrics.compute(result)
+    metrics["planner_error_cycles"], first_error = guard_summary(result)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / RUN_JSON, {
         "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,
         "controller": controller, "status": result.status, "message": result.message,
+        "planner_error": first_error,
         "config": {
             "scenario": _scenario_config(scenario),
             "planner": dataclasses.asdict(planner_config),

@@ -252,7 +252,7 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
                             ControllerConfig())
     planner_raw = top.table("planner")
     planner_overrides = {}
-    for kind in ("proposed", "baseline"):
+    for kind in sorted(planner_raw.data):  # any planner name; checked against the registry below
         sub = planner_raw.raw(kind, False)
         if sub is not None:
             if not isinstance(sub, dict):
@@ -398,7 +398,11 @@ def _check_start_overlap(sc: Scenario) -> None:
 
 def _check_planner_overrides(sc: Scenario) -> None:
     """Apply the planner overrides to the default configs now, so bad keys fail at load."""
-    from testbench.planners import PLANNERS  # the planner registry (lazy: heavy imports)
+    from testbench.planners import UnknownPlannerError, default_config  # lazy: heavy imports
 
     for kind in sc.planner_overrides:
-        sc.planner_config(kind, PLANNERS[kind].default_config())
+        try:
+            config = default_config(kind)
+        except UnknownPlannerError as exc:
+            raise ScenarioError(str(sc.path), f"planner.{kind}", str(exc)) from None
+        sc.planner_config(kind, config)
