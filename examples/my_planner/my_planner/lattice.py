@@ -9,7 +9,11 @@ the time the ego reaches a station (constant speed), it overlaps a target's pred
 grown by the lateral and longitudinal margins. Targets entirely behind the ego in its own lane
 are followers and are ignored. The cheapest clear candidate wins:
 
-    cost = w_jerk * sum(l'''² Δs) + w_lane * |l_lane - l_reference| + w_change * [lane change]
+    cost = w_jerk * ∫ j² dt + w_time * T + w_lane * |l_lane - l_reference| + w_change * [change]
+
+with ``j`` the lateral jerk in time at constant speed (``l''' v³``), Werling's lateral cost:
+it prefers a quick manoeuvre for a small offset and a slow one for a whole lane, so the
+receding replanning converges onto the lane centre.
 
 When no candidate is clear the planner keeps its lane (the testbench's speed controller then
 follows the target ahead) and says so in the plan's message.
@@ -49,9 +53,10 @@ class LatticeConfig:
     lateral_margin: float = 0.5
     time_gap: float = 0.5
     min_gap: float = 2.0
-    w_jerk: float = 1.0e4
-    w_lane: float = 1.0
-    w_change: float = 0.5
+    w_jerk: float = 1.0
+    w_time: float = 3.0
+    w_lane: float = 5.0
+    w_change: float = 2.0
 
 
 def quintic(l0: float, dl0: float, ddl0: float, l1: float, length: float,
@@ -130,7 +135,9 @@ class LatticePlanner:
                     continue
                 if first_conflict(s, l, inp, cfg) is not None:
                     continue
-                cost = (cfg.w_jerk * float(np.sum(dddl**2) * cfg.ds)
+                speed = max(ego.speed, 1.0)
+                jerk = float(np.sum((dddl * speed**3) ** 2) * cfg.ds / speed)
+                cost = (cfg.w_jerk * jerk + cfg.w_time * manoeuvre
                         + cfg.w_lane * abs(centre - lanes.reference_l)
                         + cfg.w_change * (centre != own))
                 if best is None or cost < best[0]:
