@@ -16,6 +16,18 @@ Two evaluations of the reference line are provided and cross-checked in the test
 
 Beyond either end the reference line continues as a straight tangent.
 
+A reference line given as points (a recorded lane centre, e.g. a CommonRoad lanelet's) becomes
+such a chain through :func:`fit_reference`: a clothoid spline (curvature continuous and
+piecewise linear in arc length, knots about :data:`FIT_SPACING` apart) fitted to the points by
+least squares, so the whole Frenet API below serves it unchanged.
+
+Lanes are parallel to the reference line (:class:`Lane`: centre offset, width, and the
+stations where the lane exists). A TOML road has ``n_lanes`` lanes of one width everywhere;
+a recorded road may have lanes that begin or end along it (slip roads). :meth:`Road.lanes`
+then hands the planners the lanes that exist over the whole stretch a plan may cover
+(:data:`LAYOUT_BEHIND` behind to :data:`LAYOUT_AHEAD` ahead of the ego), plus the lane the ego
+is in, so a plan inside the layout stays on the drivable road.
+
 Frenet -> Cartesian: ``p = r(s) + l n(s)``, heading ``theta_r + atan(l' / (1 - k_r l))``
 and curvature from the standard Frenet relations (Werling et al. 2010). Cartesian -> Frenet:
 nearest table node (KD-tree), then Newton on ``(p - r(s)) . t(s) = 0``.
@@ -24,10 +36,12 @@ nearest table node (KD-tree), then Newton on ``(p - r(s)) . t(s) = 0``.
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 from scipy.spatial import cKDTree
 from scipy.special import fresnel
 
@@ -36,6 +50,13 @@ from planner.records import FloatArray, LaneLayout
 TABLE_SPACING = 1.0  # [m] spacing of the exact reference-line table
 _LINEAR_SHARPNESS = 1e-12  # [1/m²] below this a segment is treated as an arc
 _NEWTON_ITERATIONS = 4
+_QUADRATURE_TURN = 0.5  # [rad] clothoids turning at most this much are integrated numerically
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(12)
+FIT_SPACING = 10.0  # [m] knot spacing of the clothoid spline of :func:`fit_reference`
+_FIT_GRID = 0.5  # [m] integration step of the fit
+_FIT_ITERATIONS = 20
+LAYOUT_BEHIND = 10.0  # [m] a lane in the planners' layout exists this far behind the ego ...
+LAYOUT_AHEAD = 300.0  # [m] ... to this far ahead (longer than either shipped planner's plan)
 
 
 class RoadError(ValueError):
@@ -71,6 +92,21 @@ class Segment:
         return (self.k1 - self.k0) / self.length
 
 
+@dataclass(frozen=True)
+class Lane:
+    """A lane parallel to the reference line: centre offset ``center`` [m] (positive left),
+    ``width`` [m], and the station intervals ``spans`` where it exists (``(-inf, inf)``: all
+    along the road, including the straight continuations beyond its ends)."""
+
+    center: float
+    width: float
+    spans: tuple[tuple[float, float], ...] = ((-math.inf, math.inf),)
+
+    def exists(self, s_from: float, s_to: float) -> bool:
+        """True when one span covers the stations ``s_from`` .. ``s_to``."""
+        return any(a <= s_from and s_to <= b for a, b in self.spans)
+
+
 @dataclass(frozen=True, eq=False)
 class ReferencePoints:
     """Reference line sampled at stations ``s``: position, heading, curvature, dk/ds."""
@@ -102,13 +138,18 @@ def _segment_points(
     k0, c = seg.k0, seg.sharpness
     theta = th0 + k0 * u + 0.5 * c * u * u
     if abs(c) < _LINEAR_SHARPNESS:
-        if abs(k0) < _LINEAR_SHARPNESS:
-            return x0 + u * math.cos(th0), y0 + u * math.sin(th0), theta
-        return (
-            x0 + (np.sin(theta) - math.sin(th0)) / k0,
-            y0 - (np.cos(theta) - math.cos(th0)) / k0,
-            theta,
-        )
+        # straight or arc: the chord 2 sin(k u / 2) / k along the mean heading, written with
+        # sinc so that it stays exact as k -> 0
+        half = 0.5 * k0 * u
+        chord = u * np.sinc(half / math.pi)
+        return x0 + chord * np.cos(th0 + half), y0 + chord * np.sin(th0 + half), theta
+    if abs(k0) * seg.length + 0.5 * abs(c) * seg.length**2 <= _QUADRATURE_TURN:
+        # a clothoid that turns little: Gauss-Legendre quadrature of (cos, sin) theta, exact
+        # to rounding here, where the Fresnel form below loses digits (k0 / c large)
+        v = 0.5 * np.asarray(u)[..., None] * (_GAUSS_NODES + 1.0)
+        th = th0 + k0 * v + 0.5 * c * v * v
+        w = 0.5 * np.asarray(u)[..., None] * _GAUSS_WEIGHTS
+        return x0 + np.sum(w * np.cos(th), axis=-1), y0 + np.sum(w * np.sin(th), axis=-1), theta
     # theta(u) = a + (c/2) (u + k0/c)^2 with a = th0 - k0^2 / (2c); substitute
     # tau = (u + k0/c) sqrt(|c| / pi) so that (c/2)(.)^2 = sign(c) (pi/2) tau^2.
     sign = 1.0 if c > 0 else -1.0
@@ -124,7 +165,9 @@ def _segment_points(
 
 
 class Road:
-    """A reference line from :class:`Segment` s with ``n_lanes`` lanes of ``lane_width``."""
+    """A reference line from :class:`Segment` s starting at ``origin`` (x, y, heading) with
+    ``n_lanes`` lanes of ``lane_width``, or with the given ``lane_list`` (sorted right to
+    left; ``n_lanes`` and ``lane_width`` then are its count and median width)."""
 
     def __init__(
         self,
@@ -132,6 +175,7 @@ class Road:
         n_lanes: int,
         lane_width: float,
         origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        lane_list: tuple[Lane, ...] | None = None,
     ) -> None:
         if not segments:
             raise RoadError("road.segments is empty; expected at least one segment")
@@ -145,6 +189,11 @@ class Road:
         self.segments = tuple(segments)
         self.n_lanes = n_lanes
         self.lane_width = lane_width
+        self._uniform = lane_list is None
+        self.lane_list = lane_list if lane_list is not None else tuple(
+            Lane(i * lane_width, lane_width) for i in range(n_lanes))
+        if len(self.lane_list) != n_lanes:
+            raise RoadError(f"road.lanes is {n_lanes} but {len(self.lane_list)} lanes are given")
         starts = [0.0]
         poses = [origin]
         for seg in self.segments:
@@ -174,13 +223,55 @@ class Road:
         self._tab_th = table.theta.tolist()
         self._tree = cKDTree(np.column_stack([table.x, table.y]))
 
-    def lanes(self, ego_lane: int) -> LaneLayout:
-        """The lane layout for an ego whose reference lane is ``ego_lane``."""
-        return LaneLayout.uniform(self.n_lanes, self.lane_width, ego_lane)
+    def lanes(self, ego_lane: int, at: tuple[float, float] | None = None) -> LaneLayout:
+        """The lane layout for an ego whose reference lane is ``ego_lane``.
+
+        With ``at`` = the ego's (s, l) on a road whose lanes begin or end, only the lanes
+        that exist from :data:`LAYOUT_BEHIND` behind to :data:`LAYOUT_AHEAD` ahead of ``s``
+        and the lane at ``l``, contiguous with it, are in the layout (module docstring).
+        """
+        lanes = self.lane_list
+        if self._uniform:
+            return LaneLayout.uniform(self.n_lanes, self.lane_width, ego_lane)
+        if at is None or all(lane.exists(-math.inf, math.inf) for lane in lanes):
+            return self._layout(lanes, ego_lane)
+        s, l = at
+        here = int(np.argmin([abs(l - lane.center) for lane in lanes]))
+        usable = [lane.exists(s - LAYOUT_BEHIND, s + LAYOUT_AHEAD) or i == here
+                  for i, lane in enumerate(lanes)]
+        lo = hi = here
+        while lo > 0 and usable[lo - 1]:
+            lo -= 1
+        while hi < len(lanes) - 1 and usable[hi + 1]:
+            hi += 1
+        reference = ego_lane if lo <= ego_lane <= hi else here
+        return self._layout(lanes[lo:hi + 1], reference - lo)
+
+    def _layout(self, lanes: tuple[Lane, ...], reference: int) -> LaneLayout:
+        return LaneLayout(
+            l_right=lanes[0].center - 0.5 * lanes[0].width,
+            l_left=lanes[-1].center + 0.5 * lanes[-1].width,
+            lane_width=self.lane_width,
+            lane_centers=tuple(lane.center for lane in lanes),
+            reference_l=lanes[reference].center,
+        )
+
+    def drivable(self, s: float, l: float) -> tuple[float, float] | None:
+        """The lateral extent (right, left edge) of the lanes that exist at station ``s`` and
+        join, edge to edge, the one at offset ``l``; None when no lane is at ``l`` there."""
+        edges = sorted((lane.center - 0.5 * lane.width, lane.center + 0.5 * lane.width)
+                       for lane in self.lane_list if lane.exists(s, s))
+        merged: list[list[float]] = []
+        for lo, hi in edges:
+            if merged and lo <= merged[-1][1] + 0.05:
+                merged[-1][1] = max(merged[-1][1], hi)
+            else:
+                merged.append([lo, hi])
+        return next(((lo, hi) for lo, hi in merged if lo <= l <= hi), None)
 
     def lane_center(self, lane: int) -> float:
         """Lateral offset of the centre of ``lane`` (0 = rightmost)."""
-        return lane * self.lane_width
+        return self.lane_list[lane].center
 
     # --- reference line -------------------------------------------------------------------
 
@@ -328,3 +419,83 @@ def frenet_derivatives(
         curvature * one / cos_d - k_ref
     )
     return dl, ddl
+
+
+def _chain_points(origin: tuple[float, float, float], segments: tuple[Segment, ...],
+                  u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Positions at arc lengths ``u`` of the chain of equally long ``segments`` from
+    ``origin`` (each station on the segment it falls in, the last one's end included)."""
+    x = np.empty_like(u)
+    y = np.empty_like(u)
+    h = segments[0].length
+    index = np.clip((u // h).astype(int), 0, len(segments) - 1)
+    pose = origin
+    for i, seg in enumerate(segments):
+        mask = index == i
+        if mask.any():
+            x[mask], y[mask], _ = _segment_points(seg, *pose, u[mask] - i * h)
+        px, py, pth = _segment_points(seg, *pose, np.array([seg.length]))
+        pose = (float(px[0]), float(py[0]), float(pth[0]))
+    return x, y
+
+
+def _knot_segments(kappa: FloatArray, h: float) -> tuple[Segment, ...]:
+    return tuple(Segment(h, float(a), float(b)) for a, b in itertools.pairwise(kappa))
+
+
+def fit_reference(x: FloatArray, y: FloatArray, spacing: float = FIT_SPACING
+                  ) -> tuple[tuple[float, float, float], tuple[Segment, ...], float]:
+    """A clothoid spline through the polyline ``(x, y)``: its origin pose, its segments (knots
+    equally spaced, about ``spacing`` apart, over the polyline's length) and the largest
+    distance [m] from a polyline vertex to the fitted line (evaluated in closed form).
+
+    The polyline's chord length stands for the arc length u. With the heading
+    ``theta(u) = theta0 + sum_j kappa_j B_j(u)`` (``B_j`` the integral of the j-th linear hat
+    function on the knots), the start pose and the knot curvatures are found by Gauss-Newton
+    on the vertex positions ``x(u) = x0 + int cos theta``, ``y(u) = y0 + int sin theta``,
+    integrated on a grid of at most :data:`_FIT_GRID` m that holds every vertex and knot.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    keep = np.concatenate([[True], np.hypot(np.diff(x), np.diff(y)) > 1e-6])
+    x, y = x[keep], y[keep]
+    if x.size < 2:
+        raise RoadError("road reference polyline has fewer than two distinct points")
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    total = float(u[-1])
+    n_seg = max(1, round(total / spacing))
+    knots = np.linspace(0.0, total, n_seg + 1)
+    grid = np.union1d(np.union1d(np.linspace(0.0, total, math.ceil(total / _FIT_GRID) + 1),
+                                 knots), u)
+    at = np.searchsorted(grid, u)
+    hats = np.stack([np.interp(grid, knots, np.eye(n_seg + 1)[j]) for j in range(n_seg + 1)],
+                    axis=1)
+    basis = cumulative_trapezoid(hats, grid, axis=0, initial=0.0)
+    heading = np.unwrap(np.arctan2(np.diff(y), np.diff(x)))
+    mid = 0.5 * (u[1:] + u[:-1])
+    kappa = (np.interp(knots, mid, np.gradient(heading, mid)) if heading.size >= 2
+             else np.zeros(n_seg + 1))
+    pose = np.array([x[0], y[0], heading[0]])
+    for _ in range(_FIT_ITERATIONS):
+        theta = pose[2] + basis @ kappa
+        c, s = np.cos(theta), np.sin(theta)
+        px = pose[0] + cumulative_trapezoid(c, grid, initial=0.0)[at]
+        py = pose[1] + cumulative_trapezoid(s, grid, initial=0.0)[at]
+        dx_dk = -cumulative_trapezoid(s[:, None] * basis, grid, axis=0, initial=0.0)[at]
+        dy_dk = cumulative_trapezoid(c[:, None] * basis, grid, axis=0, initial=0.0)[at]
+        one, zero = np.ones(u.size), np.zeros(u.size)
+        jac = np.vstack([
+            np.column_stack([one, zero, -(py - pose[1]), dx_dk]),
+            np.column_stack([zero, one, px - pose[0], dy_dk]),
+        ])
+        # normal equations with the columns scaled to unit length
+        scale = 1.0 / np.maximum(np.linalg.norm(jac, axis=0), 1e-300)
+        js = jac * scale
+        step = scale * np.linalg.solve(js.T @ js, js.T @ np.concatenate([x - px, y - py]))
+        pose, kappa = pose + step[:3], kappa + step[3:]
+        if np.max(np.abs(jac @ step)) < 1e-7:  # the fit moves no vertex by 0.1 µm any more
+            break
+    origin = (float(pose[0]), float(pose[1]), float(pose[2]))
+    segments = _knot_segments(kappa, total / n_seg)
+    fx, fy = _chain_points(origin, segments, u)
+    return origin, segments, float(np.max(np.hypot(fx - x, fy - y)))
