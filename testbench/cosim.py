@@ -149,7 +149,6 @@ class CoSimulation:
         dt = 1.0 / rates.controller_hz
         plan_every = round(rates.controller_hz / rates.planner_hz)
         n_steps = round(sc.duration * rates.controller_hz)
-        lanes = road.lanes(sc.ego.lane)
         traffic = Traffic(sc.targets, road)
         speed_ctl = SpeedController(self.config.speed, self.config.gap, sc.ego.set_speed)
         n_t = len(traffic.targets)
@@ -168,9 +167,9 @@ class CoSimulation:
         tracked: TrackedPath | None = None
         try:
             rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
-            l0 = road.lane_center(sc.ego.lane)
+            l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
             out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
-                                             rth, sc.ego.start_speed))
+                                             rth + sc.ego.heading, sc.ego.start_speed))
             s_hint = sc.ego.s0
             for k in range(n_steps + 1):
                 t = k * dt
@@ -183,6 +182,7 @@ class CoSimulation:
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
                 error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
                 if k % plan_every == 0:
+                    lanes = road.lanes(sc.ego.lane, (s, l))  # lanes may begin or end
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
                     tracked = _resampled_path(road, plan, self.config.path_resolution)
@@ -214,6 +214,10 @@ class CoSimulation:
                     status, message = "collision", f"collision with a target at t = {t:.2f} s"
                     break
                 if k == n_steps:
+                    break
+                if sc.goal is not None and sc.goal.reached(t, out.x, out.y, out.yaw,
+                                                           math.hypot(out.vx, out.vy)):
+                    message = f"goal reached at t = {t:.2f} s"
                     break
                 out = vehicle.step(t + dt, VehicleInputs(steer, accel, brake))
                 traffic.step(t, dt, s)

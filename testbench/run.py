@@ -68,6 +68,22 @@ def make_planner(
     return GuardedPlanner(load_factory(kind).make(config), guard), config
 
 
+def goal_outcome(scenario: Scenario, result: SimResult) -> tuple[bool | None, float | None]:
+    """Whether the run reached the scenario's goal and when (None, None without a goal).
+
+    The loop stops at the first step that reaches the goal, so only the last logged step can.
+    """
+    if scenario.goal is None:
+        return None, None
+    log = result.log
+    if log["t"].size == 0:
+        return False, None
+    t, x, y, yaw = (float(log[k][-1]) for k in ("t", "x", "y", "yaw"))
+    speed = float(np.hypot(log["vx"][-1], log["vy"][-1]))
+    reached = scenario.goal.reached(t, x, y, yaw, speed)
+    return reached, t if reached else None
+
+
 def guard_summary(result: SimResult) -> tuple[int, str | None]:
     """Cycles whose plan the guard replaced, and the first such cycle's time and message."""
     errors = [c for c in result.cycles if c.plan.status is PlanStatus.ERROR]
@@ -100,11 +116,12 @@ def execute(
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
     metrics = run_metrics.compute(result)
     metrics["planner_error_cycles"], first_error = guard_summary(result)
+    goal_reached, goal_time = goal_outcome(scenario, result)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / RUN_JSON, {
         "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,
         "controller": controller, "status": result.status, "message": result.message,
-        "planner_error": first_error,
+        "planner_error": first_error, "goal_reached": goal_reached, "goal_time_s": goal_time,
         "config": {
             "scenario": _scenario_config(scenario),
             "planner": dataclasses.asdict(planner_config),

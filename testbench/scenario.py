@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 
 from testbench.controller_config import ControllerConfig
+from testbench.goal import Goal
 from testbench.overrides import OverrideError, apply_overrides
-from testbench.road import Road, Segment
-from testbench.traffic import LaneChange, SpeedProfile, TargetSpec, Trigger
+from testbench.road import Lane, Road, Segment
+from testbench.traffic import LaneChange, ReplaySpec, SpeedProfile, TargetSpec, Trigger
 
 KMH = 1.0 / 3.6
 
@@ -48,17 +49,25 @@ class Rates:
 
 @dataclass(frozen=True)
 class EgoSpec:
-    """The ego's start lane and station, set speed and start speed [m/s]."""
+    """The ego's start lane and station, set speed and start speed [m/s]; it starts
+    ``l_offset`` [m] left of the lane centre, heading ``heading`` [rad] left of the road."""
 
     lane: int
     s0: float
     set_speed: float
     start_speed: float
+    l_offset: float = 0.0
+    heading: float = 0.0
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A parsed, validated scenario."""
+    """A parsed, validated scenario (from a TOML file or a CommonRoad file alike).
+
+    ``origin`` is the reference line's start pose (x, y, heading), ``lane_list`` the lanes when
+    they are not ``n_lanes`` lanes of ``lane_width`` all along (a recorded road), ``goal`` the
+    region whose reaching ends the run early.
+    """
 
     name: str
     path: Path
@@ -70,15 +79,18 @@ class Scenario:
     n_lanes: int
     lane_width: float
     ego: EgoSpec
-    targets: tuple[TargetSpec, ...]
+    targets: tuple[TargetSpec | ReplaySpec, ...]
     controller: ControllerConfig
     planner_overrides: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({})
     )
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    lane_list: tuple[Lane, ...] | None = None
+    goal: Goal | None = None
 
     def road(self) -> Road:
         """The scenario's road."""
-        return Road(self.segments, self.n_lanes, self.lane_width)
+        return Road(self.segments, self.n_lanes, self.lane_width, self.origin, self.lane_list)
 
     def planner_config(self, kind: str, default: Any) -> Any:
         """``default`` (a planner config) with this scenario's ``[planner.<kind>]`` applied."""
@@ -110,13 +122,18 @@ def resolve_path(name_or_path: str) -> Path:
     if path.suffix != ".toml" or not path.is_file():
         raise ScenarioError(
             name_or_path, "scenario",
-            f"not a file; expected a shipped name ({', '.join(ships)}) or a path to a .toml file",
+            f"not a file; expected a shipped name ({', '.join(ships)}) or a path to a .toml or "
+            "CommonRoad .xml file",
         )
     return path
 
 
 def load(name_or_path: str) -> Scenario:
-    """Load and validate a scenario by shipped name or path."""
+    """Load and validate a scenario by shipped name or path (TOML, or CommonRoad ``.xml``)."""
+    if name_or_path.endswith(".xml"):
+        from testbench.commonroad import read_scenario  # commonroad-io only when needed
+
+        return read_scenario(Path(name_or_path))
     path = resolve_path(name_or_path)
     try:
         data = tomllib.loads(path.read_text())

@@ -8,12 +8,21 @@ acceleration at both ends). Triggers fire at a time or when the longitudinal gap
 ``target.s - ego.s`` (centre to centre, positive when the target is ahead) falls below a value.
 Everything is deterministic: the state after a step depends only on the previous state, the
 step and the ego's station.
+
+A replayed target (:class:`ReplaySpec`, e.g. a CommonRoad dynamic obstacle) follows a recorded
+trajectory instead: position, heading and speed linearly interpolated between the recorded
+time steps, its Frenet pose by projecting the position on the road, its Frenet velocity from
+the recorded speed along the recorded heading. It does not react to the ego. Before its first
+and after its last recorded step it is not in the scene: its pose is NaN, it is handed to no
+planner, and the loop's gap and collision checks (comparisons with NaN) skip it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from planner.records import ObstacleTrack
 from testbench.road import Road
@@ -91,6 +100,8 @@ def smooth_step(tau: float) -> tuple[float, float]:
 class Target:
     """One target's state: Frenet pose and velocity, and its world pose through the road."""
 
+    present = True  # always in the scene (a replayed target may not be)
+
     def __init__(self, spec: TargetSpec, road: Road) -> None:
         self.spec = spec
         self.road = road
@@ -147,11 +158,78 @@ class Target:
                              self.vs, self.vl)
 
 
+@dataclass(frozen=True)
+class ReplaySpec:
+    """A target that replays a recorded trajectory: at ``times`` [s] (increasing) the centre
+    ``x``, ``y`` [m], heading ``yaw`` [rad] and speed [m/s] along it; footprint [m]."""
+
+    id: str
+    times: tuple[float, ...]
+    x: tuple[float, ...]
+    y: tuple[float, ...]
+    yaw: tuple[float, ...]
+    speed: tuple[float, ...]
+    length: float
+    width: float
+
+    def __post_init__(self) -> None:
+        n = len(self.times)
+        if n < 1 or any(len(v) != n for v in (self.x, self.y, self.yaw, self.speed)):
+            raise ValueError(f"replayed target {self.id!r}: times, x, y, yaw and speed must be "
+                             f"equally long and non-empty")
+        if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
+            raise ValueError(f"replayed target {self.id!r}: times must increase")
+
+
+class ReplayTarget:
+    """A :class:`ReplaySpec` in the scene: the same attributes the loop reads of a
+    :class:`Target`."""
+
+    def __init__(self, spec: ReplaySpec, road: Road) -> None:
+        self.spec = spec
+        self.road = road
+        self._times = np.asarray(spec.times)
+        self._samples = np.array([spec.x, spec.y, np.unwrap(spec.yaw), spec.speed])
+        self._s_hint: float | None = None
+        self._place(0.0)
+
+    def _place(self, t: float) -> None:
+        ts = self._times
+        if not ts[0] - 1e-9 <= t <= ts[-1] + 1e-9:
+            self.present = False
+            self.x = self.y = self.yaw = self.s = self.l = self.vs = self.vl = math.nan
+            self._s_hint = None
+            return
+        self.present = True
+        self.x, self.y, self.yaw, speed = (float(np.interp(t, ts, row)) for row in self._samples)
+        if self._s_hint is None:
+            s, _ = self.road.to_frenet(np.array([self.x]), np.array([self.y]))
+            self._s_hint = float(s[0])
+        self.s, self.l = self.road.project(self.x, self.y, self._s_hint)
+        self._s_hint = self.s
+        _, _, th, k, _ = self.road.pose_at(self.s)
+        self.vs = speed * math.cos(self.yaw - th) / (1.0 - k * self.l)
+        self.vl = speed * math.sin(self.yaw - th)
+
+    def step(self, t: float, dt: float, ego_s: float) -> None:
+        """Move to the recorded state at ``t + dt`` (the ego's station is not used)."""
+        del ego_s
+        self._place(t + dt)
+
+    def track(self) -> ObstacleTrack:
+        """The target as the planner sees it, from its current state."""
+        return ObstacleTrack(self.spec.id, self.s, self.l, self.spec.length, self.spec.width,
+                             self.vs, self.vl)
+
+
 class Traffic:
     """All targets of a scenario, stepped together."""
 
-    def __init__(self, specs: tuple[TargetSpec, ...], road: Road) -> None:
-        self.targets = [Target(spec, road) for spec in specs]
+    def __init__(self, specs: tuple[TargetSpec | ReplaySpec, ...], road: Road) -> None:
+        self.targets: list[Target | ReplayTarget] = [
+            ReplayTarget(spec, road) if isinstance(spec, ReplaySpec) else Target(spec, road)
+            for spec in specs
+        ]
 
     def step(self, t: float, dt: float, ego_s: float) -> None:
         """Advance every target by ``dt``."""
@@ -159,5 +237,5 @@ class Traffic:
             target.step(t, dt, ego_s)
 
     def tracks(self) -> tuple[ObstacleTrack, ...]:
-        """Every target as an :class:`ObstacleTrack`."""
-        return tuple(target.track() for target in self.targets)
+        """Every target in the scene as an :class:`ObstacleTrack`."""
+        return tuple(target.track() for target in self.targets if target.present)
