@@ -160,6 +160,15 @@ def cmd_fmu(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """A TOML scenario (or a run folder of one) as a CommonRoad scenario file."""
+    from testbench.commonroad import export_commonroad  # commonroad-io only when needed
+
+    out = export_commonroad(args.scenario, Path(args.out))
+    sys.stderr.write(f"{args.scenario}: written as CommonRoad scenario to {out}\n")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = _Parser(prog="testbench", description=__doc__.splitlines()[0])
@@ -179,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "the lane changes)")
 
     run = sub.add_parser("run", help="run one scenario")
-    run.add_argument("scenario", help="shipped name or path to a TOML file")
+    run.add_argument("scenario", help="shipped name, TOML file or CommonRoad .xml file")
     run.add_argument("--planner", default="proposed",
                      help="a registered planner (entry-point group frenet_mpc_testbench.planners) "
                           "or package.module:Factory (default proposed)")
@@ -206,6 +215,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
     bench.add_argument("--json", action="store_true", help="JSON alone on stdout")
     bench.set_defaults(func=cmd_bench)
+
+    export = sub.add_parser("export", help="a TOML scenario or run folder as a CommonRoad file")
+    export.add_argument("scenario", help="shipped name, TOML file, or a run folder of one (then "
+                                         "the targets' driven trajectories are written)")
+    export.add_argument("--to", required=True, choices=["commonroad"], help="output format")
+    export.add_argument("out", help="output .xml file")
+    export.set_defaults(func=cmd_export)
 
     fmu = sub.add_parser("fmu", help="build or check an FMU")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)

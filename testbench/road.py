@@ -228,7 +228,9 @@ class Road:
 
         With ``at`` = the ego's (s, l) on a road whose lanes begin or end, only the lanes
         that exist from :data:`LAYOUT_BEHIND` behind to :data:`LAYOUT_AHEAD` ahead of ``s``
-        and the lane at ``l``, contiguous with it, are in the layout (module docstring).
+        and the lane at ``l``, contiguous with it, are in the layout (module docstring); the
+        reference lane is ``ego_lane`` while it exists over that stretch, else the nearest
+        lane of the layout that does (the ego's lane ends: the planner is drawn out of it).
         """
         lanes = self.lane_list
         if self._uniform:
@@ -244,7 +246,10 @@ class Road:
             lo -= 1
         while hi < len(lanes) - 1 and usable[hi + 1]:
             hi += 1
-        reference = ego_lane if lo <= ego_lane <= hi else here
+        # the reference lane is the scenario's while it goes on, else the nearest that does
+        going_on = [i for i in range(lo, hi + 1)
+                    if lanes[i].exists(s - LAYOUT_BEHIND, s + LAYOUT_AHEAD)] or [here]
+        reference = min(going_on, key=lambda i: abs(i - ego_lane))
         return self._layout(lanes[lo:hi + 1], reference - lo)
 
     def _layout(self, lanes: tuple[Lane, ...], reference: int) -> LaneLayout:

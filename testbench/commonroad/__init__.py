@@ -2,5 +2,6 @@
 write a scenario and its targets' driven trajectories as one."""
 
 from testbench.commonroad.reader import read_scenario
+from testbench.commonroad.writer import export_commonroad, write_commonroad
 
-__all__ = ["read_scenario"]
+__all__ = ["export_commonroad", "read_scenario", "write_commonroad"]

@@ -39,6 +39,9 @@ from testbench.traffic import ReplaySpec, TargetSpec
 
 MAX_FIT_ERROR = 0.5  # [m] largest allowed distance between the route's centre line and its fit
 SPAN_GAP = 1.0  # [m] lanelets of one lane closer than this along s make one stretch
+END_TOLERANCE = 10.0  # [m] a lane ending (beginning) this close to the road's last (first)
+# station goes on with the road: lanelet ends lie on lines across the road that need not be
+# square to it (US 101: 3.4 m apart over six lanes)
 LANE_END_LENGTH = 5.0  # [m]
 
 
@@ -67,7 +70,7 @@ def read_scenario(path: Path) -> Scenario:
                             f"{fit_error:.2f} m off (at most {MAX_FIT_ERROR} m)")
     reference = Road(segments, 1, 3.5, origin)
     lanes = _lanes(net, route, reference)
-    ego_lane = next(i for i, lane in enumerate(lanes) if lane.center == lanes_center0(lanes))
+    ego_lane = int(np.argmin([abs(lane.center) for lane in lanes]))  # the route's own lane
     road = Road(segments, len(lanes), _median_width(lanes), origin, lanes)
     ego = _ego(problem, road, ego_lane, file)
     dt = float(cr.dt)
@@ -80,15 +83,10 @@ def read_scenario(path: Path) -> Scenario:
                      f"{', '.join(map(str, route.lanelets))}, {len(lanes)} lanes, "
                      f"{len(targets)} recorded obstacles (reference fit {fit_error * 100:.1f} cm)"),
         seed=0, duration=duration, rates=Rates(), segments=segments, n_lanes=len(lanes),
-        lane_width=road.lane_width, ego=ego, targets=targets + _lane_ends(lanes, road),
+        lane_width=road.lane_width, ego=ego, targets=targets + _lane_ends(lanes),
         controller=ControllerConfig(), origin=origin, lane_list=lanes,
         goal=_goal(problem, dt),
     )
-
-
-def lanes_center0(lanes: tuple[Lane, ...]) -> float:
-    """The centre of the route's own lane: the one that exists all along (rank 0)."""
-    return min((lane.center for lane in lanes if lane.exists(-math.inf, math.inf)), key=abs)
 
 
 def _median_width(lanes: tuple[Lane, ...]) -> float:
@@ -96,9 +94,11 @@ def _median_width(lanes: tuple[Lane, ...]) -> float:
 
 
 def _lanes(net: object, route: Route, reference: Road) -> tuple[Lane, ...]:
-    length = reference.length
-    lanes = []
-    for rank, members in route.ranks.items():
+    """One :class:`Lane` per rank: median offset and width of its lanelets, existing where
+    they are along the reference line (a stretch reaching, within :data:`END_TOLERANCE`, the
+    first or last station of any lane continues beyond the road's ends, as the road does)."""
+    measured = []
+    for members in route.ranks.values():
         offsets, widths, spans = [], [], []
         for lid in members:
             lanelet = net.find_lanelet_by_id(lid)  # type: ignore[attr-defined]
@@ -113,22 +113,24 @@ def _lanes(net: object, route: Route, reference: Road) -> tuple[Lane, ...]:
                 merged[-1][1] = max(merged[-1][1], b)
             else:
                 merged.append([a, b])
-        pieces = tuple((-math.inf if a <= SPAN_GAP or rank == 0 else a,
-                        math.inf if b >= length - SPAN_GAP or rank == 0 else b)
-                       for a, b in merged)
-        lanes.append(Lane(float(np.median(np.concatenate(offsets))),
-                          float(np.median(np.concatenate(widths))), pieces))
+        measured.append((float(np.median(np.concatenate(offsets))),
+                         float(np.median(np.concatenate(widths))), merged))
+    first = min(p[0] for _, _, pieces in measured for p in pieces)
+    last = max(p[1] for _, _, pieces in measured for p in pieces)
+    lanes = [Lane(center, width, tuple((-math.inf if a <= first + END_TOLERANCE else a,
+                                        math.inf if b >= last - END_TOLERANCE else b)
+                                       for a, b in pieces))
+             for center, width, pieces in measured]
     return tuple(sorted(lanes, key=lambda lane: lane.center))
 
 
-def _lane_ends(lanes: tuple[Lane, ...], road: Road) -> tuple[TargetSpec, ...]:
+def _lane_ends(lanes: tuple[Lane, ...]) -> tuple[TargetSpec, ...]:
     ends = []
     for i, lane in enumerate(lanes):
         for _, b in lane.spans:
             if math.isfinite(b):
                 ends.append(TargetSpec(f"lane-end-{i}-{b:.0f}", i, b + 0.5 * LANE_END_LENGTH, 0.0,
                                        LANE_END_LENGTH, max(lane.width - 1.0, 0.5)))
-    del road
     return tuple(ends)
 
 
