@@ -10,9 +10,14 @@ by a fallback plan with status :attr:`planner.records.PlanStatus.ERROR` when
 * the path does not start at the ego: it must cover the ego's station (first station at most
   :attr:`GuardConfig.start_tolerance` ahead of it) and pass within ``start_tolerance`` of the
   ego's ``l`` there. Both shipped planners start within 0.3 m (their stitching threshold),
-* ``plan`` took longer than :attr:`GuardConfig.time_budget` (by default the planning period:
-  the plan came too late to be used). A call that never returns cannot be interrupted in
-  process; bound the whole run instead (a sweep's ``--timeout``).
+* ``plan`` took longer than :attr:`GuardConfig.time_budget` (:data:`DEFAULT_TIME_BUDGET`:
+  the plan came too late to be used). The default is generous on purpose: wall-clock time on
+  a loaded machine varies tenfold, and a budget of one planning period (0.1 s) was measured
+  to discard a cold-start cycle of the proposed planner under the test suite's load, which
+  made two runs of the same scenario differ by 3.6 cm. A budget is a safeguard against a
+  planner that stalls, not a real-time check; ``plan_time_*`` metrics measure speed. A call
+  that never returns cannot be interrupted in process; bound the whole run instead (a
+  sweep's ``--timeout``).
 
 The fallback is the proposed planner's (:mod:`planner.fallback`): the previous plan resampled
 from the ego's new station if it still reaches ``FallbackConfig.min_cover`` metres ahead,
@@ -36,6 +41,7 @@ from planner.proposed import previous_step
 from planner.records import Plan, PlanningInput, PlanStatus, StageTimes
 
 _PATH_FIELDS = ("s", "l", "dl", "ddl", "dddl")
+DEFAULT_TIME_BUDGET = 1.0  # [s] ten planning periods at 10 Hz (module docstring)
 
 
 @dataclass(frozen=True)
@@ -43,7 +49,7 @@ class GuardConfig:
     """``time_budget`` [s] for one ``plan`` call; ``start_tolerance`` [m] between the path
     and the ego at the ego's station (lateral) and between the first station and the ego's."""
 
-    time_budget: float
+    time_budget: float = DEFAULT_TIME_BUDGET
     start_tolerance: float = 0.5
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)

@@ -62,10 +62,9 @@ def make_planner(
 ) -> tuple[Planner, Any]:
     """The planner ``kind`` (a registered name or ``package.module:Factory``) fitted to the
     vehicle's ``geometry`` (when given), configured with the scenario's overrides and wrapped
-    in the planner guard (time budget: one planning period), and its config."""
+    in the planner guard, and its config."""
     config = scenario.planner_config(kind, default_config(kind, geometry))
-    guard = GuardConfig(time_budget=1.0 / scenario.rates.planner_hz)
-    return GuardedPlanner(load_factory(kind).make(config), guard), config
+    return GuardedPlanner(load_factory(kind).make(config), GuardConfig()), config
 
 
 def goal_outcome(scenario: Scenario, result: SimResult) -> tuple[bool | None, float | None]:

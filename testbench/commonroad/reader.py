@@ -62,7 +62,7 @@ def read_scenario(path: Path) -> Scenario:
     init = problem.initial_state
     net = cr.lanelet_network
     start = start_lanelet(net, init.position, float(init.orientation), file)
-    route = find_route(net, start, _goal_lanelets(problem, cr), file)
+    route = find_route(net, start, _goal_lanelets(problem, cr, file), file)
     origin, segments, fit_error = fit_reference(route.center[:, 0], route.center[:, 1])
     if fit_error > MAX_FIT_ERROR:
         raise ScenarioError(file, f"lanelet {route.lanelets[0]}",
@@ -225,15 +225,22 @@ def _goal(problem: PlanningProblem, dt: float) -> Goal:
     return Goal(tuple(states))
 
 
-def _goal_lanelets(problem: PlanningProblem, cr: CrScenario) -> set[int]:
-    """Lanelets of the goal's position (given, or those under it); empty without one."""
+def _goal_lanelets(problem: PlanningProblem, cr: CrScenario, file: str) -> set[int]:
+    """Lanelets of the goal's position (given, or those under it); empty when the goal has
+    no position (time or speed only)."""
     given = problem.goal.lanelets_of_goal_position
     if given:
         return {lid for ids in given.values() for lid in ids}
     found: set[int] = set()
+    positioned = False
     for state in problem.goal.state_list:
         occupancy = getattr(state, "position", None)
         if occupancy is not None:
+            positioned = True
             found |= set(cr.lanelet_network.find_lanelet_by_shapely_shape(
                 occupancy.shapely_object))
+    if positioned and not found:
+        raise ScenarioError(file, "planningProblem.goalState.position",
+                            "a goal position on a lanelet; it lies on none, so no route to it "
+                            "can be found")
     return found

@@ -23,6 +23,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from commonroad.scenario.intersection import Intersection
 from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
 
 from testbench.scenario import ScenarioError
@@ -127,6 +128,19 @@ def _side(net: LaneletNetwork, lid: int, left: bool, file: str) -> list[int]:
         lanelet = net.find_lanelet_by_id(nxt)
 
 
+def _intersection_lanelets(intersection: Intersection) -> set[int]:
+    """Every lanelet an intersection names: incoming, outgoing (each turn) and crossing."""
+    ids: set[int] = set()
+    for group in intersection.incomings:
+        ids |= set(group.incoming_lanelets or ()) | set(group.outgoing_right or ())
+        ids |= set(group.outgoing_straight or ()) | set(group.outgoing_left or ())
+    for group in intersection.outgoings:
+        ids |= set(group.outgoing_lanelets or ())
+    for group in intersection.crossings:
+        ids |= set(group.crossing_lanelets or ())
+    return ids
+
+
 def find_route(net: LaneletNetwork, start: int, goals: set[int], file: str) -> Route:
     """The route from lanelet ``start`` and its lanes (module docstring)."""
     back = _walk(net, start, forward=False, goals=set())
@@ -139,15 +153,12 @@ def find_route(net: LaneletNetwork, start: int, goals: set[int], file: str) -> R
                 ranks.setdefault(k if left else -k, []).append(other)
     on_road = {lid for members in ranks.values() for lid in members}
     for intersection in net.intersections:
-        for incoming in intersection.incomings:
-            members = (set(incoming.incoming_lanelets) | set(incoming.successors_right)
-                       | set(incoming.successors_straight) | set(incoming.successors_left))
-            shared = sorted(members & on_road)
-            if shared:
-                raise ScenarioError(
-                    file, f"intersection {intersection.intersection_id}",
-                    f"a road without intersections; lanelet {shared[0]} of the route's lanes "
-                    "belongs to this intersection (intersections are not supported)")
+        shared = sorted(_intersection_lanelets(intersection) & on_road)
+        if shared:
+            raise ScenarioError(
+                file, f"intersection {intersection.intersection_id}",
+                f"a road without intersections; lanelet {shared[0]} of the route's lanes "
+                "belongs to this intersection (intersections are not supported)")
     if goals and not goals & on_road:
         raise ScenarioError(
             file, "planningProblem.goalState",

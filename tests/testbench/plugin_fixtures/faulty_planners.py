@@ -1,7 +1,7 @@
 """Plug-in planners that misbehave on purpose, for the planner-guard tests.
 
 Each wraps the real proposed planner and spoils every ``every``-th call (4: the 4th, 8th, ...;
-the slow one every 20th, to keep the test short), so the expected count of guarded cycles is
+the slow one every 100th, to keep the test short), so the expected count of guarded cycles is
 exact.
 Named on the command line as ``faulty_planners:RAISES`` etc.
 """
@@ -15,7 +15,7 @@ import numpy as np
 
 from testbench.planners import PROPOSED
 
-SLOW_SECONDS = 0.15  # over the 0.1 s budget of a 10 Hz planner
+SLOW_SECONDS = 1.2  # over the guard's 1 s budget
 
 
 class _Faulty:
@@ -58,7 +58,7 @@ class _Factory:
 RAISES = _Factory("raises")
 NAN = _Factory("nan")
 OFFSET = _Factory("offset")
-SLOW = _Factory("slow", every=20)
+SLOW = _Factory("slow", every=100)
 
 
 class OldVersion(_Factory):
