@@ -50,8 +50,7 @@ from planner.records import FloatArray, LaneLayout
 TABLE_SPACING = 1.0  # [m] spacing of the exact reference-line table
 _LINEAR_SHARPNESS = 1e-12  # [1/m²] below this a segment is treated as an arc
 _NEWTON_ITERATIONS = 4
-_QUADRATURE_TURN = 0.5  # [rad] clothoids turning at most this much are integrated numerically
-_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(12)
+_SMALL_CURVATURE = 1e-6  # [1/m] below this an arc is evaluated through sinc
 FIT_SPACING = 10.0  # [m] knot spacing of the clothoid spline of :func:`fit_reference`
 _FIT_GRID = 0.5  # [m] integration step of the fit
 _FIT_ITERATIONS = 20
@@ -138,18 +137,17 @@ def _segment_points(
     k0, c = seg.k0, seg.sharpness
     theta = th0 + k0 * u + 0.5 * c * u * u
     if abs(c) < _LINEAR_SHARPNESS:
-        # straight or arc: the chord 2 sin(k u / 2) / k along the mean heading, written with
-        # sinc so that it stays exact as k -> 0
-        half = 0.5 * k0 * u
-        chord = u * np.sinc(half / math.pi)
-        return x0 + chord * np.cos(th0 + half), y0 + chord * np.sin(th0 + half), theta
-    if abs(k0) * seg.length + 0.5 * abs(c) * seg.length**2 <= _QUADRATURE_TURN:
-        # a clothoid that turns little: Gauss-Legendre quadrature of (cos, sin) theta, exact
-        # to rounding here, where the Fresnel form below loses digits (k0 / c large)
-        v = 0.5 * np.asarray(u)[..., None] * (_GAUSS_NODES + 1.0)
-        th = th0 + k0 * v + 0.5 * c * v * v
-        w = 0.5 * np.asarray(u)[..., None] * _GAUSS_WEIGHTS
-        return x0 + np.sum(w * np.cos(th), axis=-1), y0 + np.sum(w * np.sin(th), axis=-1), theta
+        if abs(k0) < _SMALL_CURVATURE:
+            # straight or nearly: the chord 2 sin(k u / 2) / k along the mean heading, with
+            # sinc so that it stays exact as k -> 0 (the arc form below divides by k)
+            half = 0.5 * k0 * u
+            chord = u * np.sinc(half / math.pi)
+            return x0 + chord * np.cos(th0 + half), y0 + chord * np.sin(th0 + half), theta
+        return (
+            x0 + (np.sin(theta) - math.sin(th0)) / k0,
+            y0 - (np.cos(theta) - math.cos(th0)) / k0,
+            theta,
+        )
     # theta(u) = a + (c/2) (u + k0/c)^2 with a = th0 - k0^2 / (2c); substitute
     # tau = (u + k0/c) sqrt(|c| / pi) so that (c/2)(.)^2 = sign(c) (pi/2) tau^2.
     sign = 1.0 if c > 0 else -1.0
