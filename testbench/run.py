@@ -147,17 +147,18 @@ def write_timeseries(path: Path, result: SimResult) -> None:
 
 
 def write_targets(path: Path, result: SimResult) -> None:
-    """``targets.csv``: one row per target per logged step."""
+    """``targets.csv``: one row per target in the scene per logged step (a replayed target
+    that is not in the scene at a step, NaN in the log, has no row for it)."""
     n_steps, n_targets = result.target_log.shape[:2]
-    t = np.repeat(result.log["t"], n_targets)
+    present = np.isfinite(result.target_log[:, :, 0]).reshape(-1)
     rows: dict[str, np.ndarray | list] = {
-        "t": t,
-        "id": list(result.target_ids) * n_steps,
-        "length": np.tile(result.target_sizes[:, 0], n_steps),
-        "width": np.tile(result.target_sizes[:, 1], n_steps),
+        "t": np.repeat(result.log["t"], n_targets)[present],
+        "id": list(np.array(list(result.target_ids) * n_steps, dtype=object)[present]),
+        "length": np.tile(result.target_sizes[:, 0], n_steps)[present],
+        "width": np.tile(result.target_sizes[:, 1], n_steps)[present],
     }
     for i, name in enumerate(TARGET_LOG_FIELDS):
-        rows[name] = result.target_log[:, :, i].reshape(-1)
+        rows[name] = result.target_log[:, :, i].reshape(-1)[present]
     write_csv(path, TARGET_COLUMNS, rows)
 
 

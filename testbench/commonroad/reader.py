@@ -8,7 +8,8 @@
   planner driving in that lane changes out of it or stops, as for a stopped car.
 * Ego: the planning problem's initial state (station, offset from its lane's centre, heading,
   speed); set speed the centre of the goal's speed interval, else the initial speed.
-* Targets: every dynamic obstacle replays its recorded trajectory
+* Targets: every dynamic obstacle (id ``<type>-<obstacle id>``, e.g. ``car-468``) replays its
+  recorded trajectory
   (:class:`testbench.traffic.ReplaySpec`), static obstacles stand still; footprint: the
   bounding rectangle of the shape's occupancy in the obstacle's frame, its centre where that
   rectangle's is (a shape whose reference point is not its centre is replayed correctly).
@@ -198,9 +199,9 @@ def _replay(obstacle: Obstacle, dt: float, duration: float) -> ReplaySpec:
         speed = [0.0]
     if len(states) == 1:  # a static obstacle stands all along
         times, xy, yaw, speed = [0.0, duration], np.vstack([xy, xy]), np.repeat(yaw, 2), speed * 2
-    return ReplaySpec(str(obstacle.obstacle_id), tuple(times), tuple(map(float, xy[:, 0])),
-                      tuple(map(float, xy[:, 1])), tuple(map(float, yaw)),
-                      tuple(float(v) for v in speed), length, width)
+    return ReplaySpec(f"{obstacle.obstacle_type.value}-{obstacle.obstacle_id}", tuple(times),
+                      tuple(map(float, xy[:, 0])), tuple(map(float, xy[:, 1])),
+                      tuple(map(float, yaw)), tuple(float(v) for v in speed), length, width)
 
 
 def _polygons(occupancy: Occupancy | None) -> tuple[tuple[tuple[float, float], ...], ...]:

@@ -80,19 +80,19 @@ def test_us101_road_lanes_ego_and_goal_come_from_the_file():
 def test_us101_obstacles_replay_their_recorded_trajectories():
     sc = scenarios.load(str(US101))
     cr, _ = CommonRoadFileReader(str(US101)).open()
-    recorded = {str(o.obstacle_id): o for o in cr.dynamic_obstacles}
+    recorded = {f"car-{o.obstacle_id}": o for o in cr.dynamic_obstacles}
     traffic = Traffic(sc.targets, sc.road())
     by_id = {t.spec.id: t for t in traffic.targets}
-    o = recorded["373"]  # recorded for time steps 0 .. 7
+    o = recorded["car-373"]  # recorded for time steps 0 .. 7
     states = [o.initial_state, *o.prediction.trajectory.state_list]
     traffic.step(0.0, 0.05, 0.0)  # halfway between the first two steps: the midpoint
     mid = 0.5 * (states[0].position + states[1].position)
-    assert (by_id["373"].x, by_id["373"].y) == pytest.approx(tuple(mid), abs=1e-9)
+    assert (by_id["car-373"].x, by_id["car-373"].y) == pytest.approx(tuple(mid), abs=1e-9)
     for k in range(1, 16):
         traffic.step(0.05 * k, 0.05, 0.0)
     # at 0.8 s it has left the recording: not in the scene, handed to no planner
-    assert not by_id["373"].present and math.isnan(by_id["373"].x)
-    assert "373" not in {track.id for track in traffic.tracks()}
+    assert not by_id["car-373"].present and math.isnan(by_id["car-373"].x)
+    assert "car-373" not in {track.id for track in traffic.tracks()}
     t = traffic.targets[0]
     assert t.spec.length == pytest.approx(o.obstacle_shape.length)
 
