@@ -120,6 +120,27 @@ def test_us101_closed_loop_plans_stay_on_the_road_and_any_hit_comes_from_behind(
         assert result.status == "completed"
 
 
+@pytest.mark.slow
+def test_us101_run_folder_records_the_goal_and_reports_draw_it(tmp_path):
+    vehicle = make_vehicle("twotrack-fmu")
+    try:
+        execute(scenarios.load(str(US101)), "proposed", vehicle, "twotrack-fmu", "stanley",
+                tmp_path / "run")
+    finally:
+        vehicle.close()
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["goal_reached"] is (info["goal_time_s"] is not None)
+    if info["goal_reached"]:
+        assert 9.0 <= info["goal_time_s"] <= 10.0
+    run = load_run(tmp_path / "run")
+    assert np.isfinite(run.targets["x"]).all()  # no rows while a car is out of the scene
+    present = set(run.targets["id"].astype(str))
+    assert "car-373" in present and len(present) <= 22
+    from reports.build import build_report  # the figures and PDF, without the animation
+
+    assert build_report([tmp_path / "run"], tmp_path / "report", animation_frames=0).is_file()
+
+
 # --- what the testbench cannot represent -----------------------------------------------------
 
 def _edited(tmp_path, edit) -> Path:
