@@ -98,7 +98,23 @@ def _scenario_config(scenario: Scenario) -> dict[str, Any]:
                  "segments": [dataclasses.asdict(s) for s in scenario.segments]},
         "ego": dataclasses.asdict(scenario.ego),
         "targets": [dataclasses.asdict(t) for t in scenario.targets],
+        **_recorded_road(scenario),
     }
+
+
+def _recorded_road(scenario: Scenario) -> dict[str, Any]:
+    """A recorded (CommonRoad) road's start pose, lanes (null: no end) and goal."""
+    if scenario.lane_list is None and scenario.goal is None:
+        return {}
+
+    def finite(v: float) -> float | None:
+        return v if np.isfinite(v) else None
+
+    lanes = [{"center": lane.center, "width": lane.width,
+              "spans": [[finite(a), finite(b)] for a, b in lane.spans]}
+             for lane in scenario.lane_list or ()]
+    return {"origin": list(scenario.origin), "lane_list": lanes,
+            "goal": dataclasses.asdict(scenario.goal) if scenario.goal is not None else None}
 
 
 def execute(
