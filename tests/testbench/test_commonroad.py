@@ -303,6 +303,39 @@ def test_commonroad_and_toml_give_the_same_closed_loop_run(tmp_path, case):
     assert a.log["s"][-1] > a.target_log[-1, 0, ts]
 
 
+def _as_2018b(path: Path, out: Path) -> Path:
+    """The same scenario in the 2018b layout of the highD-derived files: version, benchmark
+    id and tags as attributes, ``<obstacle><role>dynamic</role>``, no location, no lanelet
+    types."""
+    tree = ET.parse(path)
+    root = tree.getroot()
+    root.set("commonRoadVersion", "2018b")
+    root.set("benchmarkID", "DEU_Test-1_1_T-1")
+    root.set("tags", "highway multi_lane")
+    for tag in ("location", "scenarioTags"):
+        for element in root.findall(tag):
+            root.remove(element)
+    for obstacle in root.findall("dynamicObstacle"):
+        obstacle.tag = "obstacle"
+        role = ET.Element("role")
+        role.text = "dynamic"
+        obstacle.insert(0, role)
+    for lanelet in root.findall("lanelet"):
+        for element in lanelet.findall("laneletType"):
+            lanelet.remove(element)
+    tree.write(out)
+    return out
+
+
+def test_the_2018b_format_reads_to_the_same_scenario(tmp_path):
+    _, new = _pair(tmp_path, "straight")
+    old = scenarios.load(str(_as_2018b(tmp_path / "straight.xml", tmp_path / "old.xml")))
+    assert old.name == "DEU_Test-1_1_T-1"
+    assert (old.ego, old.duration, old.lane_list) == (new.ego, new.duration, new.lane_list)
+    assert (old.origin, old.segments) == (new.origin, new.segments)
+    assert old.targets[0].x == new.targets[0].x and old.targets[0].speed == new.targets[0].speed
+
+
 # --- lanes that begin and end ----------------------------------------------------------------
 
 def _merge(tmp_path) -> Path:
