@@ -10,14 +10,17 @@ by a fallback plan with status :attr:`planner.records.PlanStatus.ERROR` when
 * the path does not start at the ego: it must cover the ego's station (first station at most
   :attr:`GuardConfig.start_tolerance` ahead of it) and pass within ``start_tolerance`` of the
   ego's ``l`` there. Both shipped planners start within 0.3 m (their stitching threshold),
-* ``plan`` took longer than :attr:`GuardConfig.time_budget` (:data:`DEFAULT_TIME_BUDGET`:
-  the plan came too late to be used). The default is generous on purpose: wall-clock time on
-  a loaded machine varies tenfold, and a budget of one planning period (0.1 s) was measured
-  to discard a cold-start cycle of the proposed planner under the test suite's load, which
-  made two runs of the same scenario differ by 3.6 cm. A budget is a safeguard against a
-  planner that stalls, not a real-time check; ``plan_time_*`` metrics measure speed. A call
-  that never returns cannot be interrupted in process; bound the whole run instead (a
-  sweep's ``--timeout``).
+* ``plan`` used more than :attr:`GuardConfig.time_budget` of CPU time
+  (:data:`DEFAULT_TIME_BUDGET`; the process's CPU time, ``time.process_time``, so threads a
+  planner starts count too). Not wall-clock time: on a shared machine it varies tenfold
+  with the load, and the outcome of a run must not. A budget of one planning period (0.1 s)
+  of wall time was measured to discard a cold-start cycle of the proposed planner under the
+  test suite's load (two runs of one scenario then differed by 3.6 cm), and even 1 s of wall
+  time was exceeded by two baseline cycles in the 48 regression runs at a load of 10 on two
+  cores. The budget is a safeguard against a planner that stalls, not a real-time check; the
+  ``plan_time_*`` metrics measure speed. A call that never returns, or that waits without
+  computing, cannot be caught in process; bound the whole run instead (a sweep's
+  ``--timeout``).
 
 The fallback is the proposed planner's (:mod:`planner.fallback`): the previous plan resampled
 from the ego's new station if it still reaches ``FallbackConfig.min_cover`` metres ahead,
@@ -41,13 +44,14 @@ from planner.proposed import previous_step
 from planner.records import Plan, PlanningInput, PlanStatus, StageTimes
 
 _PATH_FIELDS = ("s", "l", "dl", "ddl", "dddl")
-DEFAULT_TIME_BUDGET = 1.0  # [s] ten planning periods at 10 Hz (module docstring)
+DEFAULT_TIME_BUDGET = 1.0  # [s] of CPU time: ten planning periods at 10 Hz (module docstring)
 
 
 @dataclass(frozen=True)
 class GuardConfig:
-    """``time_budget`` [s] for one ``plan`` call; ``start_tolerance`` [m] between the path
-    and the ego at the ego's station (lateral) and between the first station and the ego's."""
+    """``time_budget`` [s] of CPU time for one ``plan`` call; ``start_tolerance`` [m] between
+    the path and the ego at the ego's station (lateral), and between the first station and the
+    ego's."""
 
     time_budget: float = DEFAULT_TIME_BUDGET
     start_tolerance: float = 0.5
@@ -97,16 +101,16 @@ class GuardedPlanner:
 
     def plan(self, inp: PlanningInput) -> Plan:
         """The inner planner's plan, or the fallback plan with status ``error``."""
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         try:
             plan: object = self.inner.plan(inp)
         except Exception as exc:
             return self._fallback(inp, f"raised {type(exc).__name__}: {exc}",
                                   time.perf_counter() - t0)
-        wall = time.perf_counter() - t0
-        if wall > self.config.time_budget:
-            return self._fallback(inp, f"took {wall * 1e3:.1f} ms, over its time budget of "
-                                       f"{self.config.time_budget * 1e3:.1f} ms", wall)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        if cpu > self.config.time_budget:
+            return self._fallback(inp, f"used {cpu * 1e3:.1f} ms of CPU time, over its time "
+                                       f"budget of {self.config.time_budget * 1e3:.1f} ms", wall)
         problem = plan_problem(plan, inp, self.config.start_tolerance)
         if problem is not None:
             return self._fallback(inp, problem, wall)

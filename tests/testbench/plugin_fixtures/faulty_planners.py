@@ -38,7 +38,9 @@ class _Faulty:
             return replace(plan, path=replace(plan.path, l=l))
         if self.fault == "offset":
             return replace(plan, path=replace(plan.path, l=plan.path.l + 2.0))
-        time.sleep(SLOW_SECONDS)
+        end = time.process_time() + SLOW_SECONDS  # compute, not wait: the budget is CPU time
+        while time.process_time() < end:
+            pass
         return plan
 
 
