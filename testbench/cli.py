@@ -93,7 +93,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """The planners (by default the shipped pair) on each scenario, then the report."""
+    """The planners (by default the shipped pair) on each scenario with each driver into
+    ``OUT/<controller>/<scenario>/<planner>``, then the report (Table 2 with one column per
+    driver) into ``OUT/report``."""
     loaded = [scenarios.load(name) for name in args.scenarios]
     planners = [name for name in args.planners.split(",") if name]
     if not planners:
@@ -103,13 +105,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out = Path(args.out)
     failed = False
     run_dirs = []
-    for scenario in loaded:
-        for planner in planners:
-            run_dir = out / scenario.name / folder_name(planner)
-            status = _run_one(scenario, planner, args.vehicle, args.fmu_map, args.controller,
-                              run_dir)
-            failed = failed or status != "completed"
-            run_dirs.append(run_dir)
+    for controller in dict.fromkeys(args.controller):
+        for scenario in loaded:
+            for planner in planners:
+                run_dir = out / controller / scenario.name / folder_name(planner)
+                status = _run_one(scenario, planner, args.vehicle, args.fmu_map, controller,
+                                  run_dir)
+                failed = failed or status != "completed"
+                run_dirs.append(run_dir)
     _build_report(run_dirs, out / "report", args.snapshot_times)
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
@@ -180,7 +183,6 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--vehicle", default="twotrack-fmu",
                        help="twotrack, twotrack-fmu or a path to an .fmu (default twotrack-fmu)")
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
-        p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
 
     def snapshot_option(p: argparse.ArgumentParser) -> None:
         p.add_argument("--snapshot-times", type=float, nargs="+", default=None, metavar="T",
@@ -193,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a registered planner (entry-point group frenet_mpc_testbench.planners) "
                           "or package.module:Factory (default proposed)")
     vehicle_options(run)
+    run.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
     run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
     run.add_argument("--seed", type=int, default=None)
     run.set_defaults(func=cmd_run)
@@ -203,6 +206,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"comma-separated planners to run (default {','.join(SHIPPED)})")
     compare.add_argument("--out", default="runs/compare")
     vehicle_options(compare)
+    compare.add_argument("--controller", nargs="+", default=sorted(CONTROLLERS),
+                         choices=sorted(CONTROLLERS),
+                         help="drivers to run, each with both planners (default: all)")
     snapshot_option(compare)
     compare.set_defaults(func=cmd_compare)
 

@@ -129,7 +129,7 @@ def execute(
     """Simulate and write the run folder ``out_dir`` (created if needed)."""
     planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
-    metrics = run_metrics.compute(result)
+    metrics = run_metrics.compute(result, scenario.road(), vehicle.geometry)
     metrics["planner_error_cycles"], first_error = guard_summary(result)
     goal_reached, goal_time = goal_outcome(scenario, result)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -201,10 +201,10 @@ def test_example_planner_runs_and_compares_through_the_command_line(tmp_path):
             assert l.min() - half >= -1.75 - 1e-9 and l.max() + half <= 5.25 + 1e-9
 
     cmp = _cli("compare", str(SHORT), "--planners", "proposed,my-planner",
-               "--out", str(tmp_path / "cmp"))
+               "--controller", "stanley", "--out", str(tmp_path / "cmp"))
     assert cmp.returncode == 0, cmp.stderr
     for planner in ("proposed", "my-planner"):
-        _overtook(tmp_path / "cmp" / "short_overtake" / planner)
+        _overtook(tmp_path / "cmp" / "stanley" / "short_overtake" / planner)
     assert (tmp_path / "cmp" / "report" / "report.pdf").is_file()
     table = (tmp_path / "cmp" / "report" / "table2.md").read_text()
     assert "my-planner" in table
