@@ -132,7 +132,7 @@ CYCLES = 221  # 22 s at 10 Hz, t = 0 included
     ("RAISES", 4, "planner raised RuntimeError: planner bug on purpose"),
     ("NAN", 4, "planner path.l holds a non-finite value at station 3"),
     ("OFFSET", 4, "planner path does not start at the ego: +2.0"),
-    ("SLOW", 100, "of CPU time, over its time budget of 1000.0 ms"),
+    ("SLOW", 200, "of CPU time, over its time budget of 1000.0 ms"),
 ])
 def test_a_misbehaving_planner_gets_status_error_and_a_safe_fallback(
         faulty, tmp_path, factory, every, first):

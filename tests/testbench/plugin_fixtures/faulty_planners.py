@@ -1,7 +1,7 @@
 """Plug-in planners that misbehave on purpose, for the planner-guard tests.
 
 Each wraps the real proposed planner and spoils every ``every``-th call (4: the 4th, 8th, ...;
-the slow one every 100th, to keep the test short), so the expected count of guarded cycles is
+the slow one every 200th, to keep the test short), so the expected count of guarded cycles is
 exact.
 Named on the command line as ``faulty_planners:RAISES`` etc.
 """
@@ -60,7 +60,7 @@ class _Factory:
 RAISES = _Factory("raises")
 NAN = _Factory("nan")
 OFFSET = _Factory("offset")
-SLOW = _Factory("slow", every=100)
+SLOW = _Factory("slow", every=200)
 
 
 class OldVersion(_Factory):
