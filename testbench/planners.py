@@ -64,9 +64,15 @@ SHIPPED: dict[str, PlannerEntry] = {"proposed": PROPOSED, "baseline": BASELINE}
 
 
 def registered() -> dict[str, importlib.metadata.EntryPoint]:
-    """The planners of the entry-point group, by name (sorted)."""
+    """The planners of the entry-point group by name: the shipped pair first, then the rest
+    sorted."""
+    shipped = list(SHIPPED)
+
+    def order(ep: importlib.metadata.EntryPoint) -> tuple[int, str]:
+        return (shipped.index(ep.name) if ep.name in shipped else len(shipped), ep.name)
+
     points = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
-    return {ep.name: ep for ep in sorted(points, key=lambda ep: ep.name)}
+    return {ep.name: ep for ep in sorted(points, key=order)}
 
 
 def _expected() -> str:

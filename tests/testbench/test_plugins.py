@@ -60,7 +60,19 @@ def test_unknown_planner_names_the_registered_ones():
     with pytest.raises(UnknownPlannerError) as err:
         load_factory("propsed")
     assert "'propsed' is unknown" in str(err.value)
-    assert "baseline, my-planner, proposed" in str(err.value)
+    assert "proposed, baseline, my-planner" in str(err.value)
+
+
+def test_sweeps_take_any_registered_planner(tmp_path):
+    from testbench.sweep.spec import load_sweep
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(f'base = "{SHORT}"\nplanners = ["my-planner", "proposed"]\n'
+                    '[[parameters]]\nkey = "targets[0].s0"\nvalues = [30.0]\n')
+    assert load_sweep(path).planners == ("my-planner", "proposed")
+    path.write_text(path.read_text().replace('"my-planner"', '"nope"'))
+    with pytest.raises(scenarios.ScenarioError, match="out of proposed, baseline, my-planner"):
+        load_sweep(path)
 
 
 def test_bad_factories_are_refused_with_what_is_wrong(faulty):
