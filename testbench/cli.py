@@ -17,7 +17,7 @@ from pathlib import Path
 from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
-from testbench.planners import PLANNERS
+from testbench.planners import SHIPPED, folder_name, load_factory
 from testbench.scenario import Scenario
 from vehicle.factory import make_vehicle
 from vehicle.fmu_check import check_fmu
@@ -87,22 +87,29 @@ def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario into one run folder."""
     scenario = _with_seed(scenarios.load(args.scenario), args.seed)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name / args.planner
+    load_factory(args.planner)  # an unknown planner is bad input before any work starts
+    out = Path(args.out) if args.out else Path("runs") / scenario.name / folder_name(args.planner)
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Both planners on each scenario with each driver into ``OUT/<controller>/<scenario>/
-    <planner>``, then the report (Table 2 with one column per driver) into ``OUT/report``."""
+    """The planners (by default the shipped pair) on each scenario with each driver into
+    ``OUT/<controller>/<scenario>/<planner>``, then the report (Table 2 with one column per
+    driver) into ``OUT/report``."""
     loaded = [scenarios.load(name) for name in args.scenarios]
+    planners = [name for name in args.planners.split(",") if name]
+    if not planners:
+        raise UsageError(f"--planners {args.planners!r}: expected comma-separated planner names")
+    for planner in planners:
+        load_factory(planner)
     out = Path(args.out)
     failed = False
     run_dirs = []
     for controller in dict.fromkeys(args.controller):
         for scenario in loaded:
-            for planner in PLANNERS:
-                run_dir = out / controller / scenario.name / planner
+            for planner in planners:
+                run_dir = out / controller / scenario.name / folder_name(planner)
                 status = _run_one(scenario, planner, args.vehicle, args.fmu_map, controller,
                                   run_dir)
                 failed = failed or status != "completed"
@@ -154,6 +161,15 @@ def cmd_fmu(args: argparse.Namespace) -> int:
     if problems:
         return EXIT_BAD_INPUT
     print(f"{fmu}: OK")
+    return EXIT_OK
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """A TOML scenario (or a run folder of one) as a CommonRoad scenario file."""
+    from testbench.commonroad import export_commonroad  # commonroad-io only when needed
+
+    out = export_commonroad(args.scenario, Path(args.out))
+    sys.stderr.write(f"{args.scenario}: written as CommonRoad scenario to {out}\n")
     return EXIT_OK
 
 
@@ -213,8 +229,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "the lane changes)")
 
     run = sub.add_parser("run", help="run one scenario")
-    run.add_argument("scenario", help="shipped name or path to a TOML file")
-    run.add_argument("--planner", default="proposed", choices=list(PLANNERS))
+    run.add_argument("scenario", help="shipped name, TOML file or CommonRoad .xml file")
+    run.add_argument("--planner", default="proposed",
+                     help="a registered planner (entry-point group frenet_mpc_testbench.planners) "
+                          "or package.module:Factory (default proposed)")
     vehicle_options(run)
     run.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
     run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
@@ -223,6 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     compare = sub.add_parser("compare", help="both planners on each scenario + report")
     compare.add_argument("scenarios", nargs="+")
+    compare.add_argument("--planners", default=",".join(SHIPPED),
+                         help=f"comma-separated planners to run (default {','.join(SHIPPED)})")
     compare.add_argument("--out", default="runs/compare")
     vehicle_options(compare)
     compare.add_argument("--controller", nargs="+", default=sorted(CONTROLLERS),
@@ -240,6 +260,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
     bench.add_argument("--json", action="store_true", help="JSON alone on stdout")
     bench.set_defaults(func=cmd_bench)
+
+    export = sub.add_parser("export", help="a TOML scenario or run folder as a CommonRoad file")
+    export.add_argument("scenario", help="shipped name, TOML file, or a run folder of one (then "
+                                         "the targets' driven trajectories are written)")
+    export.add_argument("--to", required=True, choices=["commonroad"], help="output format")
+    export.add_argument("out", help="output .xml file")
+    export.set_defaults(func=cmd_export)
 
     sweep = sub.add_parser("sweep", help="many runs from a sweep file, on Dask distributed")
     sweep.add_argument("sweep", help="sweep file (TOML, see docs/sweeps.md)")

@@ -12,9 +12,11 @@ from typing import Any
 import numpy as np
 
 from planner.interface import Planner
+from planner.records import PlanStatus
 from testbench import metrics as run_metrics
 from testbench.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, CoSimulation, Progress, SimResult
-from testbench.planners import PLANNERS
+from testbench.planner_guard import GuardConfig, GuardedPlanner
+from testbench.planners import default_config, load_factory
 from testbench.runfolder import (
     PLAN_TIMES_COLUMNS,
     PLAN_TIMES_CSV,
@@ -58,13 +60,34 @@ def package_versions() -> dict[str, str]:
 def make_planner(
     kind: str, scenario: Scenario, geometry: VehicleGeometry | None = None
 ) -> tuple[Planner, Any]:
-    """The planner ``kind`` fitted to the vehicle's ``geometry`` (when given) and then
-    configured with the scenario's overrides, and its config."""
-    if kind not in PLANNERS:
-        raise ValueError(f"planner {kind!r} is unknown; expected one of {', '.join(PLANNERS)}")
-    entry = PLANNERS[kind]
-    config = scenario.planner_config(kind, entry.default_config(geometry))
-    return entry.make(config), config
+    """The planner ``kind`` (a registered name or ``package.module:Factory``) fitted to the
+    vehicle's ``geometry`` (when given), configured with the scenario's overrides and wrapped
+    in the planner guard, and its config."""
+    config = scenario.planner_config(kind, default_config(kind, geometry))
+    return GuardedPlanner(load_factory(kind).make(config), GuardConfig()), config
+
+
+def goal_outcome(scenario: Scenario, result: SimResult) -> tuple[bool | None, float | None]:
+    """Whether the run reached the scenario's goal and when (None, None without a goal).
+
+    The loop stops at the first step that reaches the goal, so only the last logged step can.
+    """
+    if scenario.goal is None:
+        return None, None
+    log = result.log
+    if log["t"].size == 0:
+        return False, None
+    t, x, y, yaw = (float(log[k][-1]) for k in ("t", "x", "y", "yaw"))
+    speed = float(np.hypot(log["vx"][-1], log["vy"][-1]))
+    reached = scenario.goal.reached(t, x, y, yaw, speed)
+    return reached, t if reached else None
+
+
+def guard_summary(result: SimResult) -> tuple[int, str | None]:
+    """Cycles whose plan the guard replaced, and the first such cycle's time and message."""
+    errors = [c for c in result.cycles if c.plan.status is PlanStatus.ERROR]
+    first = f"t = {errors[0].t:.2f} s: {errors[0].plan.message}" if errors else None
+    return len(errors), first
 
 
 def _scenario_config(scenario: Scenario) -> dict[str, Any]:
@@ -78,7 +101,23 @@ def _scenario_config(scenario: Scenario) -> dict[str, Any]:
         "vehicle": {"kind": scenario.vehicle.kind,
                     "map": str(scenario.vehicle.fmu_map) if scenario.vehicle.fmu_map else None,
                     "parameters": dict(scenario.vehicle.parameters)},
+        **_recorded_road(scenario),
     }
+
+
+def _recorded_road(scenario: Scenario) -> dict[str, Any]:
+    """A recorded (CommonRoad) road's start pose, lanes (null: no end) and goal."""
+    if scenario.lane_list is None and scenario.goal is None:
+        return {}
+
+    def finite(v: float) -> float | None:
+        return v if np.isfinite(v) else None
+
+    lanes = [{"center": lane.center, "width": lane.width,
+              "spans": [[finite(a), finite(b)] for a, b in lane.spans]}
+             for lane in scenario.lane_list or ()]
+    return {"origin": list(scenario.origin), "lane_list": lanes,
+            "goal": dataclasses.asdict(scenario.goal) if scenario.goal is not None else None}
 
 
 def execute(
@@ -94,10 +133,13 @@ def execute(
     planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
     result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
     metrics = run_metrics.compute(result, scenario.road(), vehicle.geometry)
+    metrics["planner_error_cycles"], first_error = guard_summary(result)
+    goal_reached, goal_time = goal_outcome(scenario, result)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / RUN_JSON, {
         "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,
         "controller": controller, "status": result.status, "message": result.message,
+        "planner_error": first_error, "goal_reached": goal_reached, "goal_time_s": goal_time,
         "config": {
             "scenario": _scenario_config(scenario),
             "planner": dataclasses.asdict(planner_config),
@@ -124,17 +166,18 @@ def write_timeseries(path: Path, result: SimResult) -> None:
 
 
 def write_targets(path: Path, result: SimResult) -> None:
-    """``targets.csv``: one row per target per logged step."""
+    """``targets.csv``: one row per target in the scene per logged step (a replayed target
+    that is not in the scene at a step, NaN in the log, has no row for it)."""
     n_steps, n_targets = result.target_log.shape[:2]
-    t = np.repeat(result.log["t"], n_targets)
+    present = np.isfinite(result.target_log[:, :, 0]).reshape(-1)
     rows: dict[str, np.ndarray | list] = {
-        "t": t,
-        "id": list(result.target_ids) * n_steps,
-        "length": np.tile(result.target_sizes[:, 0], n_steps),
-        "width": np.tile(result.target_sizes[:, 1], n_steps),
+        "t": np.repeat(result.log["t"], n_targets)[present],
+        "id": list(np.array(list(result.target_ids) * n_steps, dtype=object)[present]),
+        "length": np.tile(result.target_sizes[:, 0], n_steps)[present],
+        "width": np.tile(result.target_sizes[:, 1], n_steps)[present],
     }
     for i, name in enumerate(TARGET_LOG_FIELDS):
-        rows[name] = result.target_log[:, :, i].reshape(-1)
+        rows[name] = result.target_log[:, :, i].reshape(-1)[present]
     write_csv(path, TARGET_COLUMNS, rows)
 
 

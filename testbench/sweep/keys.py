@@ -26,7 +26,7 @@ import re
 from typing import Any
 
 from testbench.controller_config import ControllerConfig
-from testbench.planners import PLANNERS
+from testbench.planners import default_config, registered
 from vehicle.params import TUNABLE
 
 Token = str | int
@@ -73,9 +73,10 @@ def check_key(tokens: tuple[Token, ...], document: dict[str, Any],
         _check_fields(ControllerConfig(), tokens[1:], "controller")
     elif head == "planner":
         kind = tokens[1] if len(tokens) > 1 else None
-        if kind not in PLANNERS:
-            raise KeyPathError(f"planner.<kind>.<field> with kind one of {', '.join(PLANNERS)}")
-        _check_fields(PLANNERS[str(kind)].config(), tokens[2:], f"planner.{kind}")
+        if kind not in registered():
+            raise KeyPathError(f"planner.<kind>.<field> with kind one of "
+                               f"{', '.join(registered())}")
+        _check_fields(default_config(str(kind)), tokens[2:], f"planner.{kind}")
     elif head == "vehicle":
         if len(tokens) != 2 or tokens[1] not in vehicle_parameters:
             raise KeyPathError(f"vehicle.<parameter> with parameter one of "
