@@ -20,7 +20,10 @@ Failures never stop the sweep:
   DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0 dask scheduler`` for the same
   behaviour (``sweep.json`` records the scheduler's ``allowed-failures``);
 * Ctrl-C: the futures not yet done are cancelled, the cluster is closed and the results
-  gathered so far are returned with ``interrupted=True``. The embedded cluster's worker
+  gathered so far are returned with ``interrupted=True``. While results are gathered,
+  SIGINT only sets a flag (:func:`_interrupt_flag`) that the gathering loop polls: a
+  KeyboardInterrupt raised inside distributed's own blocking calls can land before they
+  have set up their state and leave a logged traceback behind. The embedded cluster's worker
   processes ignore SIGINT (:class:`IgnoreSigint`, applied to restarted workers too), so a
   Ctrl-C at the terminal (sent to the whole process group) reaches the client alone.
 
@@ -46,6 +49,7 @@ from testbench.sweep.task import ERROR, WORKER_LOST, RunResult, run_one
 
 WORKER_RETRIES = 1
 EMBEDDED_SCHEDULER = {"distributed.scheduler.worker-saturation": 1.0}
+POLL_INTERVAL = 0.05  # [s] between looks for finished runs and for Ctrl-C
 CONNECT_TIMEOUT = 10.0  # [s] to reach an external scheduler and to see its first worker
 
 
@@ -117,6 +121,22 @@ def connect(workers: int | None = None, scheduler: str | None = None
         yield client, False
 
 
+@contextmanager
+def _interrupt_flag() -> Iterator[threading.Event]:
+    """An event that SIGINT (Ctrl-C) sets instead of raising KeyboardInterrupt, while the
+    block runs (in the main thread; elsewhere Python delivers no signals and the event stays
+    clear). The previous handler is restored afterwards."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    previous = signal.signal(signal.SIGINT, lambda _signum, _frame: stop.set())
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _allowed_failures(dask_scheduler: object) -> int:
     return int(dask_scheduler.allowed_failures)  # type: ignore[attr-defined]
 
@@ -162,14 +182,19 @@ def execute_runs(
                            retries)
         futures = {client.submit(run_one, run, runs_dir, keep, timeout, pure=False): run.run_id
                    for run in runs}
-        try:
-            for future in as_completed(futures):
-                run = by_id[futures[future]]
-                result = _result(future, run, retries)
-                results.append(result)
-                if on_result is not None:
-                    on_result(run, result)
-        except KeyboardInterrupt:
+        with _interrupt_flag() as stop:
+            completed = as_completed(futures)
+            while not completed.is_empty() and not stop.is_set():
+                batch = completed.next_batch(block=False)
+                if not batch:
+                    stop.wait(POLL_INTERVAL)
+                for future in batch:
+                    run = by_id[futures[future]]
+                    result = _result(future, run, retries)
+                    results.append(result)
+                    if on_result is not None:
+                        on_result(run, result)
+        if stop.is_set() and len(results) < len(futures):
             interrupted = True
             client.cancel([f for f in futures if not f.done()])
             got = {r.run_id for r in results}

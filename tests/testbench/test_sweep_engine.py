@@ -162,7 +162,9 @@ def test_ctrl_c_keeps_what_finished_and_resume_runs_the_rest(reference, tmp_path
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 120.0
-        while len(_finished_runs(out)) < 2 and time.monotonic() < deadline:
+        # interrupt as soon as the first run is complete: seven runs are then still to do, so
+        # the interrupt lands mid-sweep even when a loaded machine is slow to deliver it
+        while not _finished_runs(out) and time.monotonic() < deadline:
             time.sleep(0.01)
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
         _, err = proc.communicate(timeout=60.0)
@@ -172,7 +174,7 @@ def test_ctrl_c_keeps_what_finished_and_resume_runs_the_rest(reference, tmp_path
     assert proc.returncode == 1, err
     assert "sweep interrupted" in err and "Traceback" not in err
     kept = read_table(out).column("run_id")
-    assert 2 <= len(kept) < 8
+    assert 1 <= len(kept) < 8
     assert "Interrupted" in (out / "summary.md").read_text()
     before = {p.name: (p / SWEEP_RUN_JSON).read_text() for p in _finished_runs(out)}
     assert set(kept) <= set(before)
