@@ -197,6 +197,8 @@ class MpcConfig:
     w_ddl: float = 200.0
     w_end: float = 15.0
     w_u: float = 20.0
+    scale_weights: bool = True
+    weight_step: float = 0.5
     solver: str = "daqp"
     osqp_eps: float = 1e-9
 
@@ -217,6 +219,7 @@ class MpcConfig:
                 "w_ddl",
                 "w_end",
                 "w_u",
+                "weight_step",
                 "osqp_eps",
             ),
         )
@@ -233,6 +236,13 @@ class MpcConfig:
                 f"MpcConfig.ds_max ({self.ds_max}) is below ds_min ({self.ds_min}); "
                 "expected ds_min <= ds_max"
             )
+
+    def stage_weights(self, ds: float) -> tuple[float, float, float, float]:
+        """(w_l, w_l', w_l'', w_u) of eq. 24 at step ``ds`` (see :mod:`planner.mpc`)."""
+        if not self.scale_weights:
+            return self.w_l, self.w_dl, self.w_ddl, self.w_u
+        r = ds / self.weight_step
+        return self.w_l, self.w_dl, self.w_ddl * r**2, self.w_u * r**4
 
     def step(self, speed: float, previous: float | None = None) -> float:
         """The MPC step Δs [m] at ego speed ``speed`` [m/s] (see the class docstring).

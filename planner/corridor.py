@@ -51,6 +51,7 @@ from planner.obstacles import boxes_along_path
 from planner.occupancy import station_overlap
 from planner.records import (
     Corridor,
+    CorridorShape,
     EgoFrenetState,
     FloatArray,
     LaneLayout,
@@ -155,24 +156,29 @@ def build_corridor(
     window: float,
     safety: SafetyConfig,
     ego_width: float = 0.0,
+    start_l: float | None = None,
+    continued: Corridor | None = None,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
     merged in and rate limited from the ego's footprint (``ego_width`` wide; see the module
-    docstring and :meth:`CorridorConfig.window`). ``window`` = 0 gives the
-    rough path's own lane with steps.
+    docstring and :meth:`CorridorConfig.window`). The footprint is centred on ``start_l``,
+    the plan's start offset at ``stations[0]`` (the ego's ``l`` when None). With
+    ``continued`` (the previous cycle's corridor, when the plan is stitched to it) the bounds
+    start from its shaped bounds at ``stations[0]`` instead (:func:`shaping_starts`).
+    ``window`` = 0 gives the rough path's own lane with steps.
     """
     order = np.argsort(rough.s, kind="stable")
     l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
     ref_min, ref_max = l_min, l_max
     if window > 0.0:
         half, slope = 0.5 * ego_width, 2.0 * lanes.lane_width / window
-        start = (max(ego.l - half, lanes.l_right), min(ego.l + half, lanes.l_left))
-        ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, start, slope, True)
-        l_min, l_max = rate_limited_bounds(
-            stations, l_min, l_max, (min(start[0], l_min[0]), max(start[1], l_max[0])),
-            0.5 * slope, False,
-        )
+        centre = ego.l if start_l is None else start_l
+        footprint = (max(centre - half, lanes.l_right), min(centre + half, lanes.l_left))
+        ref_start, start = shaping_starts(stations[0], footprint, (l_min[0], l_max[0]), continued)
+        ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, ref_start, slope, True)
+        l_min, l_max = rate_limited_bounds(stations, l_min, l_max, start, 0.5 * slope, False)
+        shape = CorridorShape(l_min, l_max, ref_min, ref_max)
     if obstacles:
         l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
             stations, rough, ego, obstacles, lanes, safety, (l_min, l_max, ref_min, ref_max)
@@ -181,7 +187,31 @@ def build_corridor(
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
     ref_min, ref_max = anticipated_bounds(stations, ref_min, ref_max, slope)
     centre = np.clip(0.5 * (ref_min + ref_max), l_min + half, l_max - half)
-    return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre)
+    return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre, shape=shape)
+
+
+def shaping_starts(
+    s0: float,
+    footprint: tuple[float, float],
+    target: tuple[float, float],
+    continued: Corridor | None,
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Where the reference and the constraint bounds start at station ``s0``.
+
+    Without a previous corridor: the reference at the ego's ``footprint``, the constraint at
+    the footprint joined with the ``target`` corridor there. With one that covers ``s0``:
+    its shaped bounds at ``s0``, the constraint widened to hold the footprint. The bounds are
+    forward recurrences along s (:func:`rate_limited_bounds`), so started from the previous
+    cycle's values they repeat the previous cycle's bounds wherever the target corridor is
+    unchanged: the corridor does not move when the plan's start station moves on.
+    """
+    lo, hi = min(footprint[0], target[0]), max(footprint[1], target[1])
+    shape = continued.shape if continued is not None else None
+    if continued is None or shape is None or not continued.s[0] <= s0 <= continued.s[-1]:
+        return footprint, (lo, hi)
+    prev = [float(np.interp(s0, continued.s, b)) for b in
+            (shape.ref_min, shape.ref_max, shape.l_min, shape.l_max)]
+    return (prev[0], prev[1]), (min(prev[2], footprint[0]), max(prev[3], footprint[1]))
 
 
 def _cut_by_obstacles(

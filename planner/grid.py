@@ -1,10 +1,12 @@
 """The Frenet grid of eq. (1) with adaptive resolution.
 
-The grid moves with the ego: station 0 is the ego's ``s``. Laterally it spans the positions
-of the ego's centre that keep its body on the drivable road, ``[l_right + w/2, l_left - w/2]``,
-aligned so that the reference lane centre ``l_0`` is a cell: ``l(j) = l_0 + (n_left - j) dl``
-for ``j = 0 .. n_left + n_right`` (eq. 1 with 0-based ``j``; index 0 is the leftmost cell, so
-moving left means a smaller ``j`` as in eq. 6).
+The grid is anchored to the road like the MPC stations: station 0 is the plan's start
+station, the road-grid station at or behind the ego (:func:`planner.stitching.anchored_start`).
+Laterally it spans the positions of the ego's centre that keep its body on the drivable
+road, ``[l_right + w/2, l_left - w/2]``, aligned so that the reference lane centre ``l_0`` is
+a cell: ``l(j) = l_0 + (n_left - j) dl`` for ``j = 0 .. n_left + n_right`` (eq. 1 with
+0-based ``j``; index 0 is the leftmost cell, so moving left means a smaller ``j`` as in
+eq. 6).
 
 Mode ``"fine"`` when some target box (inflated by half the ego width plus the safety margin)
 overlaps a station of the grid, or when the ego is not in its reference lane (the return
@@ -99,8 +101,10 @@ def build_grid(
     grid: GridConfig,
     safety: SafetyConfig,
     geometry: EgoGeometry,
+    s0: float | None = None,
 ) -> Grid:
-    """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres and its occupancy.
+    """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres from station ``s0``
+    (the ego's ``s`` when None) and its occupancy.
 
     ``ds`` is the nominal longitudinal step (:meth:`GridConfig.step` of the cycle's MPC
     step); it is shortened to :func:`covering_step` when a target box needs it, but not below
@@ -113,7 +117,7 @@ def build_grid(
         raise PlannerInputError(f"grid step ds is {ds!r}; expected a finite number > 0")
     inflate_s = safety.longitudinal_margin(ego.speed)
     ds = max(min(ds, covering_step(obstacles, ego, inflate_s)), grid.ds_min)
-    s = grid_stations(ego.s, ds, length)
+    s = grid_stations(ego.s if s0 is None else s0, ds, length)
     inflate_l = 0.5 * geometry.width + safety.lateral_margin
     boxes = boxes_along_path(obstacles, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)

@@ -158,10 +158,11 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
     n = config.horizon
     A, B = system_matrices(ds)
     phi, gamma = prediction_matrices(ds, n)
-    q = np.array([config.w_l, config.w_dl, config.w_ddl])
+    w_l, w_dl, w_ddl, w_u = config.stage_weights(ds)
+    q = np.array([w_l, w_dl, w_ddl])
     w_diag = np.concatenate([np.tile(q, n - 1), np.full(3, config.w_end)])
     wg = w_diag[:, None] * gamma
-    H = 2.0 * (gamma.T @ wg + config.w_u * np.eye(n))
+    H = 2.0 * (gamma.T @ wg + w_u * np.eye(n))
     H = 0.5 * (H + H.T)
     Fx = 2.0 * wg.T @ phi
     Fr = 2.0 * wg.T[:, 0::3]

@@ -30,6 +30,7 @@ from planner.grid import build_grid
 from planner.mpc import CondensedMpc, condense, receding_horizon
 from planner.qp import QpBackend, make_backend
 from planner.records import (
+    Corridor,
     Grid,
     Plan,
     PlanningInput,
@@ -37,7 +38,7 @@ from planner.records import (
     RoughPath,
     StageTimes,
 )
-from planner.stitching import start_state
+from planner.stitching import StartState, anchored_start
 
 
 def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> float:
@@ -58,6 +59,14 @@ def previous_step(previous: Plan | None) -> float | None:
     if previous is None or previous.path.s.size < 2:
         return None
     return float(previous.path.s[1] - previous.path.s[0])
+
+
+def continued_corridor(previous: Plan | None, origin: StartState) -> Corridor | None:
+    """The previous plan's corridor when this plan is stitched to that plan (a fresh plan
+    the ego follows): the new corridor continues its shaped bounds."""
+    if previous is None or not origin.stitched or previous.status is not PlanStatus.OK:
+        return None
+    return previous.corridor
 
 
 class ProposedPlanner:
@@ -105,6 +114,7 @@ class ProposedPlanner:
         cfg = self.config
         n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
+        origin = anchored_start(inp.ego, inp.previous, ds, cfg.stitch)
         grid = build_grid(
             inp.ego,
             inp.obstacles,
@@ -114,9 +124,10 @@ class ProposedPlanner:
             cfg.grid,
             cfg.safety,
             cfg.ego,
+            origin.s,
         )
         t1 = time.perf_counter()
-        start = int(np.abs(grid.l - inp.ego.l).argmin())
+        start = int(np.abs(grid.l - origin.x[0]).argmin())
         search = search_layered(
             grid.occupied,
             grid.l,
@@ -151,13 +162,13 @@ class ProposedPlanner:
                 stop_s=blocking_station(grid, search, cfg.cost.penalty_right),
             )
         rough = RoughPath(s=grid.s, l=grid.l[search.cells])
-        stations = inp.ego.s + ds * np.arange(2 * n + 1)
+        stations = origin.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
             stations, rough, inp.ego, inp.obstacles, inp.lanes,
-            cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width,
+            cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
+            continued_corridor(inp.previous, origin),
         )
         t3 = time.perf_counter()
-        origin = start_state(inp.ego, inp.previous, cfg.stitch)
         mpc, backend = self.structure(ds)
         result = receding_horizon(mpc, backend, origin.x, corridor)
         t4 = time.perf_counter()

@@ -155,18 +155,33 @@ class RoughPath:
 
 
 @dataclass(frozen=True, eq=False)
+class CorridorShape:
+    """The proposed planner's rate-limited corridor bounds before the obstacle cuts, at the
+    corridor's stations (:mod:`planner.corridor`): the constraint bounds and the reference
+    bounds. The next cycle's corridor continues them, so it is the same where nothing changed.
+    """
+
+    l_min: FloatArray
+    l_max: FloatArray
+    ref_min: FloatArray
+    ref_max: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
 class Corridor:
     """The lateral safety corridor (eqs. 11-16): l_min(s) <= l <= l_max(s) for the ego centre
     line before the ego's half width is taken off.
 
     ``l_ref`` is the MPC's lateral reference at the same stations; None means the paper's
-    ``(l_min + l_max) / 2`` (:meth:`reference`).
+    ``(l_min + l_max) / 2`` (:meth:`reference`). ``shape`` is what the next cycle continues
+    (None where the bounds are not rate limited).
     """
 
     s: FloatArray
     l_min: FloatArray
     l_max: FloatArray
     l_ref: FloatArray | None = None
+    shape: CorridorShape | None = None
 
     def reference(self) -> FloatArray:
         """The lateral reference: ``l_ref`` if set, else the corridor centre."""

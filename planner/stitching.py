@@ -13,10 +13,19 @@ plan's start, so consecutive plans jitter. The rule used instead:
 
 The previous plan's state between its stations is exact: the MPC path is a triple integrator
 with constant l''' on each step (eq. 23 with the partial step σ).
+
+Road-anchored start (:func:`anchored_start`): a plan's stations lie on a grid fixed to the
+road, ``s = k Δs``, and the plan starts at the last grid station at or behind the ego. A
+target's corridor cut, which is taken station by station, then moves only when the target
+moves, not each time the ego passes a station, and the condensed MPC of one Δs is unchanged
+(its stations are still Δs apart). The state at that station is the previous plan's when the
+rule above stitches (exact: a previous plan of the same Δs has a station there); otherwise
+the state at the ego carried back along the triple integrator with l''' = 0.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,13 +34,17 @@ from planner.config import StitchConfig
 from planner.mpc import system_matrices
 from planner.records import EgoFrenetState, FloatArray, Plan, RefinedPath
 
+_GRID_TOLERANCE = 1e-9  # [-] an ego this close (relative to Δs) to a grid station is on it
+
 
 @dataclass(frozen=True, eq=False)
 class StartState:
-    """The MPC start state x_start = (l, l', l'') and whether it came from the previous plan."""
+    """The start state x_start = (l, l', l'') at station ``s`` and whether it came from the
+    previous plan."""
 
     x: FloatArray
     stitched: bool
+    s: float
 
 
 def path_state(path: RefinedPath, s: float) -> FloatArray | None:
@@ -46,15 +59,35 @@ def path_state(path: RefinedPath, s: float) -> FloatArray | None:
 
 
 def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig) -> StartState:
-    """The stitching rule of the module docstring."""
+    """The stitching rule of the module docstring, at the ego's own station."""
     measured = np.array([ego.l, ego.dl, ego.ddl])
     if previous is None or not config.enabled:
-        return StartState(measured, stitched=False)
+        return StartState(measured, stitched=False, s=ego.s)
     planned = path_state(previous.path, ego.s)
     if (
         planned is None
         or abs(planned[0] - ego.l) > config.lateral_tolerance
         or abs(planned[1] - ego.dl) > config.heading_tolerance
     ):
-        return StartState(measured, stitched=False)
-    return StartState(planned, stitched=True)
+        return StartState(measured, stitched=False, s=ego.s)
+    return StartState(planned, stitched=True, s=ego.s)
+
+
+def grid_station(s: float, ds: float) -> float:
+    """The last station of the road grid ``k ds`` (k integer) at or behind ``s``."""
+    return ds * math.floor(s / ds + _GRID_TOLERANCE)
+
+
+def anchored_start(
+    ego: EgoFrenetState, previous: Plan | None, ds: float, config: StitchConfig
+) -> StartState:
+    """The start state at the road-grid station at or behind the ego (module docstring)."""
+    at_ego = start_state(ego, previous, config)
+    s0 = grid_station(ego.s, ds)
+    if at_ego.stitched:
+        assert previous is not None
+        planned = path_state(previous.path, s0)
+        if planned is not None:
+            return StartState(planned, stitched=True, s=s0)
+    back, _ = system_matrices(s0 - ego.s)  # a step of -σ along the path with l''' = 0
+    return StartState(back @ at_ego.x, stitched=at_ego.stitched, s=s0)

@@ -100,10 +100,11 @@ def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
     A, B = system_matrices(ds)
     x0 = np.array([0.3, 0.01, 0.0])
     l_ref = np.full(n, 0.0)
-    # direct equality-constrained QP in (x_1..x_N, u_0..u_{N-1}): KKT system
-    Q = np.diag([cfg.w_l, cfg.w_dl, cfg.w_ddl])
+    # direct equality-constrained QP in (x_1..x_N, u_0..u_{N-1}): KKT system, with the
+    # weights read at Δs0 = 0.5 m and scaled to the step: w_l'' (5/0.5)², w_u (5/0.5)⁴
+    Q = np.diag([cfg.w_l, cfg.w_dl, cfg.w_ddl * 100.0])
     Hx = scipy.linalg.block_diag(*([Q] * (n - 1)), cfg.w_end * np.eye(3))
-    H = scipy.linalg.block_diag(2 * Hx, 2 * cfg.w_u * np.eye(n))
+    H = scipy.linalg.block_diag(2 * Hx, 2 * cfg.w_u * 1e4 * np.eye(n))
     g = np.zeros(4 * n)
     Aeq = np.zeros((3 * n, 4 * n))
     beq = np.zeros(3 * n)
