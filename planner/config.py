@@ -72,6 +72,24 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class PredictionConfig:
+    """Target prediction, the same for both planners (:mod:`planner.obstacles`).
+
+    A target whose lateral speed reaches ``lane_change_speed`` [m/s] is taken to be changing
+    lanes: it is predicted into the centre of the lane it moves toward, at its current lateral
+    speed but at least fast enough to get there within ``lane_change_time`` [s] (a 3.5 m
+    lane change in 4 s, the middle of the 3-6 s that highway lane changes take). 0.05 m/s is
+    reached 0.3 s into a 5 s quintic lane change of 3.5 m.
+    """
+
+    lane_change_speed: float = 0.05
+    lane_change_time: float = 4.0
+
+    def __post_init__(self) -> None:
+        _require_positive(self, ("lane_change_speed", "lane_change_time"))
+
+
+@dataclass(frozen=True)
 class GridConfig:
     """Frenet grid of eq. (1): fine resolution ``ds`` x ``dl`` when a target is in range.
 
@@ -297,6 +315,7 @@ class ProposedConfig:
 
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
     grid: GridConfig = field(default_factory=GridConfig)
     cost: CostConfig = field(default_factory=CostConfig)
     corridor: CorridorConfig = field(default_factory=CorridorConfig)

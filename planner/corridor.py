@@ -47,7 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.config import SafetyConfig
-from planner.obstacles import boxes_along_path
+from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
 from planner.records import (
     Corridor,
@@ -55,9 +55,10 @@ from planner.records import (
     EgoFrenetState,
     FloatArray,
     LaneLayout,
-    ObstacleTrack,
     RoughPath,
 )
+
+_MIN_CLOSING = 1e-3  # [-] a target this close to the ego's speed is treated as never met
 
 
 def lane_index(l: FloatArray, lanes: LaneLayout) -> np.ndarray:
@@ -151,7 +152,7 @@ def build_corridor(
     stations: FloatArray,
     rough: RoughPath,
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     lanes: LaneLayout,
     window: float,
     safety: SafetyConfig,
@@ -179,13 +180,15 @@ def build_corridor(
         ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, ref_start, slope, True)
         l_min, l_max = rate_limited_bounds(stations, l_min, l_max, start, 0.5 * slope, False)
         shape = CorridorShape(l_min, l_max, ref_min, ref_max)
-    if obstacles:
+    else:
+        slope = 0.0
+    if prediction.tracks:
         l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
-            stations, rough, ego, obstacles, lanes, safety, (l_min, l_max, ref_min, ref_max)
+            stations, rough, ego, prediction, lanes, safety, (l_min, l_max),
+            anticipated_bounds(stations, ref_min, ref_max, slope), slope,
         )
     if window == 0.0:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
-    ref_min, ref_max = anticipated_bounds(stations, ref_min, ref_max, slope)
     centre = np.clip(0.5 * (ref_min + ref_max), l_min + half, l_max - half)
     return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre, shape=shape)
 
@@ -218,34 +221,54 @@ def _cut_by_obstacles(
     stations: FloatArray,
     rough: RoughPath,
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     lanes: LaneLayout,
     safety: SafetyConfig,
-    bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    bounds: tuple[FloatArray, FloatArray],
+    reference: tuple[FloatArray, FloatArray],
+    slope: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Eqs. 13-16 applied to (l_min, l_max) pairs: the constraint and the reference corridor."""
-    lows = [b.copy() for b in bounds[0::2]]
-    highs = [b.copy() for b in bounds[1::2]]
+    """Eqs. 13-16: the constraint ``bounds`` cut at the stations each target covers; the
+    ``reference`` bounds cut by the same box tapered at ``slope`` metres per metre of
+    longitudinal distance from it (a continuous function of the box's position, so a
+    target that moves by less than a station moves the reference by less than a station's
+    taper). Returns the constraint and the reference bounds (lower, upper each)."""
+    lo, hi = bounds[0].copy(), bounds[1].copy()
+    ref_lo, ref_hi = reference[0].copy(), reference[1].copy()
     path_l = np.interp(stations, rough.s, rough.l)
     ds = float(stations[1] - stations[0]) if stations.size > 1 else 1.0
     boxes = boxes_along_path(
-        obstacles,
+        prediction,
         stations,
         ego,
         inflate_s=safety.longitudinal_margin(ego.speed),
         inflate_l=safety.lateral_margin,
     )
     covered = station_overlap(stations, ds, boxes)
-    covered &= (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
-    for k in range(len(obstacles)):
+    # gap between station and box at the ego's arrival there as distance the ego travels
+    # until it meets the box (or since it left it; the gap closes at 1 - vs / v per metre),
+    # beyond the 1.5 stations over which the box still cuts the constraint rows (half a
+    # cell, and the front / rear row of the MPC's next step)
+    gap = np.maximum(np.maximum(boxes.s_min - stations, stations - boxes.s_max), 0.0)
+    closing = np.abs(1.0 - prediction.rows[:, 4:5] / arrival_speed(ego))
+    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - 1.5 * ds, 0.0)
+    on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
+    covered &= on_road
+    for k in range(len(prediction.tracks)):
         cov = covered[k]
+        side = cov
         if not cov.any():
-            continue
+            # not met within the corridor: its taper still reaches in, on the side the rough
+            # path takes where the box is nearest (so it fades in and out continuously)
+            nearest = int(np.argmin(taper[k]))
+            if not on_road[k, nearest]:
+                continue
+            side = np.arange(stations.size) == nearest
         centre = 0.5 * (boxes.l_min[k] + boxes.l_max[k])
-        left = pass_left(path_l, cov, centre)
-        for lo, hi in zip(lows, highs, strict=True):
-            if left:
-                lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
-            else:
-                hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
-    return lows[0], highs[0], lows[1], highs[1]
+        if pass_left(path_l, side, centre):
+            lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
+            ref_lo = np.maximum(ref_lo, boxes.l_max[k] - taper[k])
+        else:
+            hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
+            ref_hi = np.minimum(ref_hi, boxes.l_min[k] + taper[k])
+    return lo, hi, ref_lo, ref_hi

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from planner.config import EgoGeometry, GridConfig, SafetyConfig
-from planner.obstacles import arrival_speed, boxes_along_path
+from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import occupancy, station_overlap
 from planner.records import (
     EgoFrenetState,
@@ -94,7 +94,7 @@ def covering_step(
 
 def build_grid(
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     lanes: LaneLayout,
     length: float,
     ds: float,
@@ -104,7 +104,7 @@ def build_grid(
     s0: float | None = None,
 ) -> Grid:
     """Algorithm 1, lines 1-2: the adaptive grid over ``length`` metres from station ``s0``
-    (the ego's ``s`` when None) and its occupancy.
+    (the ego's ``s`` when None) and its occupancy by the targets of ``prediction``.
 
     ``ds`` is the nominal longitudinal step (:meth:`GridConfig.step` of the cycle's MPC
     step); it is shortened to :func:`covering_step` when a target box needs it, but not below
@@ -116,10 +116,10 @@ def build_grid(
     if not (math.isfinite(ds) and ds > 0.0):
         raise PlannerInputError(f"grid step ds is {ds!r}; expected a finite number > 0")
     inflate_s = safety.longitudinal_margin(ego.speed)
-    ds = max(min(ds, covering_step(obstacles, ego, inflate_s)), grid.ds_min)
+    ds = max(min(ds, covering_step(prediction.tracks, ego, inflate_s)), grid.ds_min)
     s = grid_stations(ego.s if s0 is None else s0, ds, length)
     inflate_l = 0.5 * geometry.width + safety.lateral_margin
-    boxes = boxes_along_path(obstacles, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
+    boxes = boxes_along_path(prediction, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
     in_reference_lane = abs(ego.l - lanes.reference_l) < 0.5 * lanes.lane_width
     if in_reference_lane and not np.any(station_overlap(s, ds, boxes) & on_road):

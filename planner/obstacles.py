@@ -1,9 +1,22 @@
-"""Obstacle boxes in the Frenet frame (paper eqs. 2-3), shared by both planners.
+"""Obstacle boxes in the Frenet frame (paper eqs. 2-3) and target prediction, shared by both
+planners.
 
-A moving target is predicted at constant velocity, and a station ``s`` ahead of the ego is
-tested against the target's box at the time the ego reaches ``s`` (travelling at its current
-speed). Inflation is explicit: the caller says how much to add longitudinally and laterally
-(for the proposed planner's grid, half the ego width plus a safety margin).
+Prediction (:class:`Prediction`): a target moves along the road at its current ``vs``.
+Laterally, a target whose lateral speed ``|vl|`` is at least
+:attr:`PredictionConfig.lane_change_speed` is taken to be changing lanes: it is predicted to
+move toward the centre of the lane it is heading for (the first lane centre beyond its ``l``
+in the direction of ``vl``) at its current lateral speed, but no slower than what completes
+the move within :attr:`PredictionConfig.lane_change_time`, and to stay on that centre. Any
+other target keeps its ``l``. Extrapolating ``vl`` for the whole horizon instead puts a cut-in
+moving 2 m/s sideways 10 m past its destination after 5 s, across every lane the ego could
+pass in; and a lane change that has just begun (a few cm/s) straddles two lanes for the whole
+horizon. The prediction uses only the track's state and the lane layout; a target with no
+lane centre in the direction it moves keeps its ``l``.
+
+A station ``s`` is tested against the target's box at the time the ego reaches ``s``
+(travelling at its current speed; for a station behind the ego, the time it was there).
+Inflation is explicit: the caller says how much to add longitudinally and laterally (for the
+proposed planner's grid, half the ego width plus a safety margin).
 """
 
 from __future__ import annotations
@@ -12,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.records import EgoFrenetState, FloatArray, ObstacleTrack
+from planner.config import PredictionConfig
+from planner.records import EgoFrenetState, FloatArray, LaneLayout, ObstacleTrack
 
 _MIN_SPEED = 0.1  # [m/s] below this the ego is treated as crawling at this speed
 
@@ -37,31 +51,11 @@ def arrival_speed(ego: EgoFrenetState) -> float:
 
 
 def arrival_times(stations: FloatArray, ego: EgoFrenetState) -> FloatArray:
-    """Time [s] at which the ego reaches each station, at its current speed (>= 0)."""
+    """Time [s] at which the ego reaches each station at its current speed; negative for a
+    station behind it (when it was there, so a plan that starts at the road-grid station
+    behind the ego sees the same box there from cycle to cycle)."""
     speed = arrival_speed(ego)
-    return np.maximum(np.asarray(stations, dtype=float) - ego.s, 0.0) / speed
-
-
-def box_along_path(
-    track: ObstacleTrack,
-    stations: FloatArray,
-    ego: EgoFrenetState,
-    inflate_s: float = 0.0,
-    inflate_l: float = 0.0,
-) -> BoxAlongPath:
-    """Eqs. 2-3 for ``track`` predicted to the ego's arrival time at each station.
-
-    ``inflate_s`` / ``inflate_l`` are added on each side (half-sizes grow by that much).
-    """
-    t = arrival_times(stations, ego)
-    s_c, l_c = track.at(t)
-    half_len = 0.5 * track.length + inflate_s
-    half_wid = 0.5 * track.width + inflate_l
-    s_c = np.asarray(s_c, dtype=float)
-    l_c = np.asarray(l_c, dtype=float)
-    return BoxAlongPath(
-        s_min=s_c - half_len, s_max=s_c + half_len, l_min=l_c - half_wid, l_max=l_c + half_wid
-    )
+    return (np.asarray(stations, dtype=float) - ego.s) / speed
 
 
 def obstacle_rows(obstacles: tuple[ObstacleTrack, ...]) -> FloatArray:
@@ -71,23 +65,65 @@ def obstacle_rows(obstacles: tuple[ObstacleTrack, ...]) -> FloatArray:
     ).reshape(-1, 6)
 
 
+def destination_l(l: FloatArray, vl: FloatArray, lanes: LaneLayout) -> FloatArray:
+    """The first lane centre beyond each ``l`` in the direction of ``vl``; ``l`` itself when
+    ``vl`` = 0 or no lane centre lies that way."""
+    centres = np.asarray(lanes.lane_centers, dtype=float)
+    l = np.asarray(l, dtype=float)
+    vl = np.asarray(vl, dtype=float)
+    left = np.where(centres[None, :] > l[:, None], centres[None, :], np.inf).min(axis=1)
+    right = np.where(centres[None, :] < l[:, None], centres[None, :], -np.inf).max(axis=1)
+    goal = np.where(vl > 0.0, left, np.where(vl < 0.0, right, l))
+    return np.where(np.isfinite(goal), goal, l)
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """The predicted motion of every target of one planning cycle (module docstring).
+
+    ``rows`` is :func:`obstacle_rows` of the tracks; ``goal_l`` where each target's lateral
+    motion ends and ``lateral_speed`` [m/s] how fast it gets there (0 for a target keeping its
+    lane).
+    """
+
+    tracks: tuple[ObstacleTrack, ...]
+    rows: FloatArray
+    goal_l: FloatArray
+    lateral_speed: FloatArray
+
+    @staticmethod
+    def of(
+        tracks: tuple[ObstacleTrack, ...], lanes: LaneLayout, config: PredictionConfig
+    ) -> Prediction:
+        """The prediction of ``tracks`` on ``lanes``."""
+        rows = obstacle_rows(tracks)
+        l, vl = rows[:, 1], rows[:, 5]
+        changing = np.abs(vl) >= config.lane_change_speed
+        goal = np.where(changing, destination_l(l, vl, lanes), l)
+        speed = np.maximum(np.abs(vl), np.abs(goal - l) / config.lane_change_time)
+        return Prediction(tracks, rows, goal, np.where(goal != l, speed, 0.0))
+
+    def centres(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Centres (s, l) of every target at times ``t`` [s]: (n_targets, n_times) each."""
+        t = np.asarray(t, dtype=float)[None, :]
+        l, goal = self.rows[:, 1:2], self.goal_l[:, None]
+        step = np.minimum(self.lateral_speed[:, None] * t, np.abs(goal - l))
+        return self.rows[:, 0:1] + self.rows[:, 4:5] * t, l + np.sign(goal - l) * step
+
+
 def boxes_along_path(
-    tracks: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     stations: FloatArray,
     ego: EgoFrenetState,
     inflate_s: float = 0.0,
     inflate_l: float = 0.0,
 ) -> BoxAlongPath:
-    """:func:`box_along_path` for all ``tracks`` at once: fields of shape (n_tracks, n_stations).
-
-    Row ``k`` equals ``box_along_path(tracks[k], stations, ego, inflate_s, inflate_l)``.
-    """
-    t = arrival_times(stations, ego)[None, :]
-    rows = obstacle_rows(tracks)
-    s_c = rows[:, 0:1] + rows[:, 4:5] * t
-    l_c = rows[:, 1:2] + rows[:, 5:6] * t
-    half_len = 0.5 * rows[:, 2:3] + inflate_s
-    half_wid = 0.5 * rows[:, 3:4] + inflate_l
+    """Eqs. 2-3 for every target, predicted to the ego's arrival time at each station: fields
+    of shape (n_targets, n_stations). ``inflate_s`` / ``inflate_l`` are added on each side
+    (half-sizes grow by that much)."""
+    s_c, l_c = prediction.centres(arrival_times(stations, ego))
+    half_len = 0.5 * prediction.rows[:, 2:3] + inflate_s
+    half_wid = 0.5 * prediction.rows[:, 3:4] + inflate_l
     return BoxAlongPath(
         s_min=s_c - half_len, s_max=s_c + half_len, l_min=l_c - half_wid, l_max=l_c + half_wid
     )

@@ -28,6 +28,7 @@ from planner.dijkstra import SearchResult, search_layered
 from planner.fallback import joined_to_ego, keep_lane_path, shifted_previous
 from planner.grid import build_grid
 from planner.mpc import CondensedMpc, condense, receding_horizon
+from planner.obstacles import Prediction
 from planner.qp import QpBackend, make_backend
 from planner.records import (
     Corridor,
@@ -115,9 +116,10 @@ class ProposedPlanner:
         n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
         origin = anchored_start(inp.ego, inp.previous, ds, cfg.stitch)
+        prediction = Prediction.of(inp.obstacles, inp.lanes, cfg.prediction)
         grid = build_grid(
             inp.ego,
-            inp.obstacles,
+            prediction,
             inp.lanes,
             cfg.look_ahead(ds),
             cfg.grid.step(ds),
@@ -164,7 +166,7 @@ class ProposedPlanner:
         rough = RoughPath(s=grid.s, l=grid.l[search.cells])
         stations = origin.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
-            stations, rough, inp.ego, inp.obstacles, inp.lanes,
+            stations, rough, inp.ego, prediction, inp.lanes,
             cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
             continued_corridor(inp.previous, origin),
         )

@@ -68,9 +68,9 @@ class EgoFrenetState:
 class ObstacleTrack:
     """A target vehicle as the planner sees it: box centre, size and Frenet velocity.
 
-    The planner predicts it at constant velocity: centre at time t is
-    ``(s + vs * t, l + vl * t)``. ``length`` and ``width`` are the real footprint; the planner
-    adds its own inflation (half ego width plus margin).
+    The planners predict it with :func:`planner.obstacles.predicted_centres` (constant ``vs``;
+    ``vl`` until the centre of the lane it moves toward). ``length`` and ``width`` are the real
+    footprint; the planner adds its own inflation (half ego width plus margin).
     """
 
     id: str
@@ -88,10 +88,6 @@ class ObstacleTrack:
                 f"ObstacleTrack {self.id!r}: length and width must be > 0, "
                 f"got {self.length} x {self.width}"
             )
-
-    def at(self, t: float | FloatArray) -> tuple[float | FloatArray, float | FloatArray]:
-        """Predicted centre (s, l) after ``t`` seconds at constant velocity."""
-        return self.s + self.vs * t, self.l + self.vl * t
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,8 @@
 
 The ego is a box of its length and width turned by its heading relative to the reference line,
 θ = atan(l'); its Frenet extents are ``L cosθ + W |sinθ|`` along s and ``L |sinθ| + W cosθ``
-across. Each target is its box (eqs. 2-3, :mod:`planner.obstacles`) predicted at constant
-velocity to the time the ego reaches the evaluated station.
+across. Each target is its box (eqs. 2-3) predicted as :mod:`planner.obstacles` predicts it
+(the proposed planner's prediction) to the time the ego reaches the evaluated station.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baseline.config import EgoGeometry, ObstacleBuffers
-from planner.obstacles import box_along_path
-from planner.records import BoolArray, EgoFrenetState, FloatArray, ObstacleTrack
+from planner.obstacles import Prediction, boxes_along_path
+from planner.records import BoolArray, EgoFrenetState, FloatArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,7 +40,7 @@ def clearance(
     l: FloatArray,
     half_extents: tuple[FloatArray, FloatArray],
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     buffers: ObstacleBuffers,
 ) -> Clearance:
     """Gaps and collisions of the ego centred at (s, l) with :func:`ego_half_extents`
@@ -56,12 +56,11 @@ def clearance(
     buffer_s = buffers.longitudinal(ego.speed)
     gaps: list[FloatArray] = []
     collision = np.zeros(np.broadcast_shapes(np.shape(l), s.shape), dtype=bool)
-    for track in obstacles:
-        box = box_along_path(track, s, ego)
-        centre_s = 0.5 * (box.s_min + box.s_max)
-        centre_l = 0.5 * (box.l_min + box.l_max)
-        gap_s = np.abs(s - centre_s) - (0.5 * (box.s_max - box.s_min) + ego_half_s)
-        gap_l = np.abs(l - centre_l) - (0.5 * (box.l_max - box.l_min) + ego_half_l)
+    boxes = boxes_along_path(prediction, s, ego)
+    for k in range(len(prediction.tracks)):
+        s_min, s_max, l_min, l_max = boxes.s_min[k], boxes.s_max[k], boxes.l_min[k], boxes.l_max[k]
+        gap_s = np.abs(s - 0.5 * (s_min + s_max)) - (0.5 * (s_max - s_min) + ego_half_s)
+        gap_l = np.abs(l - 0.5 * (l_min + l_max)) - (0.5 * (l_max - l_min) + ego_half_l)
         gaps.append(np.hypot(np.maximum(gap_s, 0.0), np.maximum(gap_l, 0.0)))
         collision |= (gap_s < buffer_s) & (gap_l < buffers.lateral)
     return Clearance(gaps=tuple(gaps), collision=collision)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from planner.config import StitchConfig
+from planner.config import PredictionConfig, StitchConfig
 
 
 def _require_positive(record: object, names: tuple[str, ...]) -> None:
@@ -250,6 +250,7 @@ class BaselineConfig:
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     dp: DpPathConfig = field(default_factory=DpPathConfig)
     buffers: ObstacleBuffers = field(default_factory=ObstacleBuffers)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
     bounds: PathBoundsConfig = field(default_factory=PathBoundsConfig)
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)

@@ -35,6 +35,7 @@ from planner.baseline.quintic import (
     quintic_coefficients,
     squared_derivative_integral,
 )
+from planner.obstacles import Prediction
 from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInput
 
 IntArray = NDArray[np.int64]
@@ -249,7 +250,8 @@ def level_edge_costs(
     if shapes is None:
         shapes = edge_shapes(lattice, level, inp, config)
     s = lattice.level_s[level] + shapes.sigma
-    near = clearance(s, shapes.l, shapes.half_extents, inp.ego, inp.obstacles, config.buffers)
+    prediction = Prediction.of(inp.obstacles, inp.lanes, config.prediction)
+    near = clearance(s, shapes.l, shapes.half_extents, inp.ego, prediction, config.buffers)
     cost = shapes.path_cost
     for gap in near.gaps:
         cost = cost + dp.risk_cost * (expit(dp.risk_distance - gap) @ shapes.weights)

@@ -18,6 +18,7 @@ import numpy as np
 from planner.baseline.clearance import clearance, ego_half_extents
 from planner.baseline.config import BaselineConfig
 from planner.baseline.quintic import evaluate, quintic_coefficients
+from planner.obstacles import Prediction
 from planner.records import FloatArray, PlanningInput, RefinedPath
 
 
@@ -41,6 +42,7 @@ def first_conflict_s(
 ) -> float | None:
     """The first station at which the ego on (l, l') collides with a target, or None."""
     extents = ego_half_extents(dl, config.ego)
-    hit = clearance(s, l, extents, inp.ego, inp.obstacles, config.buffers).collision
+    prediction = Prediction.of(inp.obstacles, inp.lanes, config.prediction)
+    hit = clearance(s, l, extents, inp.ego, prediction, config.buffers).collision
     index = np.flatnonzero(hit)
     return float(s[index[0]]) if index.size else None

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baseline.config import BaselineConfig
-from planner.obstacles import box_along_path
+from planner.obstacles import Prediction, boxes_along_path
 from planner.records import Corridor, FloatArray, PlanningInput
 
 
@@ -47,25 +47,26 @@ def path_bounds(
     lower = np.full(n, inp.lanes.l_right + config.bounds.road_buffer + half)
     upper = np.full(n, inp.lanes.l_left - config.bounds.road_buffer - half)
     sides: list[bool | None] = []
-    for track in inp.obstacles:
-        box = box_along_path(
-            track,
-            s,
-            inp.ego,
-            inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
-            inflate_l=half + config.buffers.lateral,
-        )
-        covered = (s >= box.s_min) & (s <= box.s_max)
+    boxes = boxes_along_path(
+        Prediction.of(inp.obstacles, inp.lanes, config.prediction),
+        s,
+        inp.ego,
+        inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
+        inflate_l=half + config.buffers.lateral,
+    )
+    for k in range(len(inp.obstacles)):
+        box_lo, box_hi = boxes.l_min[k], boxes.l_max[k]
+        covered = (s >= boxes.s_min[k]) & (s <= boxes.s_max[k])
         if not covered.any():
             sides.append(None)
             continue
-        centre = 0.5 * (box.l_min + box.l_max)
+        centre = 0.5 * (box_lo + box_hi)
         left = bool(np.mean(dp_l[covered] - centre[covered]) >= 0.0)
         sides.append(left)
         if left:
-            lower = np.where(covered, np.maximum(lower, box.l_max), lower)
+            lower = np.where(covered, np.maximum(lower, box_hi), lower)
         else:
-            upper = np.where(covered, np.minimum(upper, box.l_min), upper)
+            upper = np.where(covered, np.minimum(upper, box_lo), upper)
     lower[0] = min(lower[0], inp.ego.l)
     upper[0] = max(upper[0], inp.ego.l)
     return PathBounds(s=s, lower=lower, upper=upper, pass_left=tuple(sides), half_width=half)

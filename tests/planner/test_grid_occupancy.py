@@ -1,13 +1,17 @@
 import numpy as np
 import pytest
 
-from planner.config import EgoGeometry, GridConfig, SafetyConfig
+from planner.config import EgoGeometry, GridConfig, PredictionConfig, SafetyConfig
 from planner.grid import build_grid, covering_step, grid_stations, lateral_cells
-from planner.obstacles import BoxAlongPath, box_along_path, boxes_along_path
+from planner.obstacles import BoxAlongPath, Prediction, boxes_along_path
 from planner.occupancy import occupancy, station_overlap
 from planner.records import EgoFrenetState, LaneLayout, ObstacleTrack, PlannerInputError
 
 EGO = EgoFrenetState(s=100.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
+
+
+def _predicted(tracks, lanes):
+    return Prediction.of(tuple(tracks), lanes, PredictionConfig())
 
 
 def test_eq1_stations_and_lateral_cells():
@@ -46,22 +50,23 @@ def test_stacked_boxes_equal_single_boxes():
         ObstacleTrack("b", s=90.0, l=3.5, length=5.0, width=2.0, vs=25.0),
     )
     st = grid_stations(100.0, 2.5, 50.0)
-    both = boxes_along_path(tracks, st, EGO, 1.0, 1.2)
+    lanes = LaneLayout.uniform(3, 3.5, 0)
+    both = boxes_along_path(_predicted(tracks, lanes), st, EGO, 1.0, 1.2)
     for k, tr in enumerate(tracks):
-        one = box_along_path(tr, st, EGO, 1.0, 1.2)
+        one = boxes_along_path(_predicted((tr,), lanes), st, EGO, 1.0, 1.2)
         for name in ("s_min", "s_max", "l_min", "l_max"):
-            np.testing.assert_allclose(getattr(both, name)[k], getattr(one, name))
+            np.testing.assert_allclose(getattr(both, name)[k], getattr(one, name)[0])
 
 
 def test_adaptive_mode_and_moving_target_at_arrival_time():
     lanes = LaneLayout.uniform(3, 3.5, 0)
     cfg, safety, geo = GridConfig(), SafetyConfig(0.3, 1.0, 0.0), EgoGeometry()
-    grid = build_grid(EGO, (), lanes, 200.0, 2.5, cfg, safety, geo)
+    grid = build_grid(EGO, _predicted((), lanes), lanes, 200.0, 2.5, cfg, safety, geo)
     assert grid.mode == "cruise" and grid.dl == 0.0 and grid.l.tolist() == [0.0]
     assert not grid.occupied.any() and grid.s[0] == EGO.s and grid.s[-1] == EGO.s + 200.0
     # target 20 m ahead at 10 m/s while the ego drives 20 m/s: meets at 40 m ahead (t = 2 s)
     tr = ObstacleTrack("t", s=120.0, l=0.0, length=4.0, width=2.0, vs=10.0)
-    grid = build_grid(EGO, (tr,), lanes, 200.0, 2.5, cfg, safety, geo)
+    grid = build_grid(EGO, _predicted((tr,), lanes), lanes, 200.0, 2.5, cfg, safety, geo)
     assert grid.mode == "fine"
     rows = np.flatnonzero(grid.occupied.any(axis=1))
     # box centre at station s: 120 + 10 (s - 100) / 20; half length 2 + 1 (margin)
@@ -105,12 +110,14 @@ def test_covering_step_keeps_every_box_on_a_station():
     missed_at_8 = 0
     for s_b in np.arange(400.0, 424.0, 0.75):  # every phase of the target against the stations
         track = ObstacleTrack("b", s=s_b, l=3.5, length=4.0, width=2.0, vs=-40.0)
-        grid = build_grid(EGO, (slow, track), lanes, 300.0, 8.0, cfg, safety, geo)
+        both = _predicted((slow, track), lanes)
+        grid = build_grid(EGO, both, lanes, 300.0, 8.0, cfg, safety, geo)
         assert grid.ds == pytest.approx(10.0 / 3.0)
         assert grid.occupied[:, grid.l > 2.0].any()
         # the uncapped 8 m step lets the cell slide 24 m > 8 + 10 m per station: some phases miss
         s8 = grid_stations(EGO.s, 8.0, 300.0)
-        missed_at_8 += not station_overlap(s8, 8.0, boxes_along_path((track,), s8, EGO, 3.0)).any()
+        boxes = boxes_along_path(_predicted((track,), lanes), s8, EGO, 3.0)
+        missed_at_8 += not station_overlap(s8, 8.0, boxes).any()
     assert missed_at_8 > 0
     with pytest.raises(PlannerInputError, match="grid step ds"):
-        build_grid(EGO, (), lanes, 300.0, 0.0, cfg, safety, geo)
+        build_grid(EGO, _predicted((), lanes), lanes, 300.0, 0.0, cfg, safety, geo)

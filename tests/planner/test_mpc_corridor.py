@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from planner.config import CorridorConfig, EgoGeometry, MpcConfig, SafetyConfig
+from planner.config import CorridorConfig, EgoGeometry, MpcConfig, PredictionConfig, SafetyConfig
 from planner.corridor import anticipated_bounds, build_corridor, rate_limited_bounds
 from planner.mpc import (
     a_sub,
@@ -15,12 +15,16 @@ from planner.mpc import (
     receding_horizon,
     system_matrices,
 )
-from planner.obstacles import boxes_along_path
+from planner.obstacles import Prediction, boxes_along_path
 from planner.qp import make_backend
 from planner.records import Corridor, EgoFrenetState, LaneLayout, ObstacleTrack, RoughPath
 
 GEO = EgoGeometry()
 LANES = LaneLayout.uniform(3, 3.5, 0)
+
+
+def _predicted(obstacles, lanes=LANES):
+    return Prediction.of(tuple(obstacles), lanes, PredictionConfig())
 
 
 def test_eq23_matrices_and_indices():
@@ -39,7 +43,7 @@ def test_eqs_15_16_corridor_update_by_hand():
     obs = (ObstacleTrack("o", s=30.0, l=1.0, length=4.0, width=2.0),)
     rough_left = RoughPath(s=stations, l=np.array([0, 0, 3.5, 3.5, 3.5, 0.0]))
     c = build_corridor(
-        stations, rough_left, ego, obs, LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
+        stations, rough_left, ego, _predicted(obs), LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
     )
     # box s in [27, 33] covers only station 30 (cells of +-5 m); path mean 3.5 >= 1: left,
     # eq. 15: l_min = max(1.75, 1 + 1 + 0.3)
@@ -47,7 +51,7 @@ def test_eqs_15_16_corridor_update_by_hand():
     np.testing.assert_allclose(c.l_max, [1.75, 1.75, 5.25, 5.25, 5.25, 1.75])
     rough_right = RoughPath(s=stations, l=np.array([0, 0, 0.0, -0.5, 0, 0.0]))
     c = build_corridor(
-        stations, rough_right, ego, obs, LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
+        stations, rough_right, ego, _predicted(obs), LANES, 0.0, SafetyConfig(0.3, 1.0, 0.0)
     )
     assert c.l_max[3] == pytest.approx(-0.3)  # eq. 16: min(1.75, 1 - 1 - 0.3)
     assert c.l_min[3] == -1.75
@@ -71,8 +75,8 @@ def test_corridor_never_intersects_the_box():
         )
         rough = RoughPath(s=stations, l=rng.choice([0.0, 3.5, 7.0], size=41))
         window = CorridorConfig().window(ego.speed)
-        c = build_corridor(stations, rough, ego, obs, LANES, window, SafetyConfig())
-        box = boxes_along_path(obs, stations, ego, 1.0, 0.3)
+        c = build_corridor(stations, rough, ego, _predicted(obs), LANES, window, SafetyConfig())
+        box = boxes_along_path(_predicted(obs), stations, ego, 1.0, 0.3)
         hit = (stations + 2.5 > box.s_min[0]) & (stations - 2.5 < box.s_max[0])
         overlap = (c.l_min < box.l_max[0]) & (c.l_max > box.l_min[0])
         assert not np.any(hit & overlap)
@@ -193,6 +197,7 @@ def test_anticipated_bounds_by_hand():
 
 
 LANES2 = LaneLayout.uniform(2, 3.5, 0)
+FREE2 = _predicted((), LANES2)  # no targets
 WINDOW = 35.0  # per 10 m station: reference bounds move 2 m, constraint bounds 1 m inward
 
 
@@ -202,7 +207,7 @@ def test_return_releases_the_lane_the_ego_leaves_at_the_limited_rate():
     stations = 10.0 * np.arange(9)
     ego = EgoFrenetState(s=0.0, l=1.9, dl=0.0, ddl=0.0, speed=20.0)
     rough = RoughPath(s=stations, l=np.zeros(9))
-    c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    c = build_corridor(stations, rough, ego, FREE2, LANES2, WINDOW, SafetyConfig(), 1.868)
     # constraint: lane 0 plus the ego at its station, then lane 0 (inward 1 m per station)
     np.testing.assert_allclose(c.l_max[:3], [2.834, 1.834, 1.75])
     np.testing.assert_allclose(c.l_min, -1.75)
@@ -210,7 +215,7 @@ def test_return_releases_the_lane_the_ego_leaves_at_the_limited_rate():
     np.testing.assert_allclose(c.l_ref[:4], [1.9, 0.358, 0.0, 0.0])
     # a car drifted inside its lane: the reference starts at it and is the lane centre after
     drifted = EgoFrenetState(s=0.0, l=0.6, dl=0.0, ddl=0.0, speed=20.0)
-    c = build_corridor(stations, rough, drifted, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    c = build_corridor(stations, rough, drifted, FREE2, LANES2, WINDOW, SafetyConfig(), 1.868)
     np.testing.assert_allclose(c.l_max, 1.75)
     np.testing.assert_allclose(c.l_ref, [0.6] + [0.0] * 8)
 
@@ -220,7 +225,7 @@ def test_departure_widens_the_constraint_at_once_and_the_reference_gradually():
     stations = 10.0 * np.arange(9)
     ego = EgoFrenetState(s=0.0, l=0.0, dl=0.0, ddl=0.0, speed=20.0)
     rough = RoughPath(s=stations, l=np.where(stations >= 40.0, 3.5, 0.0))
-    c = build_corridor(stations, rough, ego, (), LANES2, WINDOW, SafetyConfig(), 1.868)
+    c = build_corridor(stations, rough, ego, FREE2, LANES2, WINDOW, SafetyConfig(), 1.868)
     # station 0 sees lane 1 only beyond 35 m: one lane; from station 1 on both lanes at once
     np.testing.assert_allclose(c.l_max, [1.75] + [5.25] * 8)
     # lower bound leaves lane 0 once the path is in lane 1 (40 m), 1 m per station

@@ -8,7 +8,7 @@ import pytest
 from planner.baseline import BaselineConfig, BaselinePlanner
 from planner.baseline.config import DpPathConfig, EgoGeometry
 from planner.config import StitchConfig
-from planner.obstacles import box_along_path
+from planner.obstacles import Prediction, boxes_along_path
 from planner.records import (
     EgoFrenetState,
     LaneLayout,
@@ -56,13 +56,14 @@ def test_one_target_passed_on_the_dp_side_clear_of_the_inflated_box(planner):
     assert plan.status is PlanStatus.OK
     s, l = plan.path.s, plan.path.l
     half = 0.5 * config.ego.width
-    box = box_along_path(
-        target,
+    boxes = boxes_along_path(
+        Prediction.of((target,), inp.lanes, config.prediction),
         s,
         inp.ego,
         inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
         inflate_l=half + config.buffers.lateral,
     )
+    box = type(boxes)(*(getattr(boxes, f)[0] for f in ("s_min", "s_max", "l_min", "l_max")))
     covered = (s >= box.s_min) & (s <= box.s_max)
     assert covered.sum() > 20  # the ego reaches the target within the horizon
     dp_side = np.mean(plan.rough.l[covered] - target.l) > 0
