@@ -50,6 +50,7 @@ from planner.config import SafetyConfig
 from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
 from planner.records import (
+    BoolArray,
     Corridor,
     CorridorShape,
     EgoFrenetState,
@@ -159,6 +160,7 @@ def build_corridor(
     ego_width: float = 0.0,
     start_l: float | None = None,
     continued: Corridor | None = None,
+    seen: BoolArray | None = None,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
@@ -167,7 +169,11 @@ def build_corridor(
     the plan's start offset at ``stations[0]`` (the ego's ``l`` when None). With
     ``continued`` (the previous cycle's corridor, when the plan is stitched to it) the bounds
     start from its shaped bounds at ``stations[0]`` instead (:func:`shaping_starts`).
-    ``window`` = 0 gives the rough path's own lane with steps.
+    ``window`` = 0 gives the rough path's own lane with steps. Only the targets marked in
+    ``seen`` (all when None; :attr:`planner.records.Grid.seen`) cut the constraint: a box
+    the grid did not reach is one the rough path could not avoid (the corridor's last cell,
+    wider than the grid's, can reach a target moving along with the ego that the grid's
+    end does not).
     """
     order = np.argsort(rough.s, kind="stable")
     l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
@@ -185,7 +191,7 @@ def build_corridor(
     if prediction.tracks:
         l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
             stations, rough, ego, prediction, lanes, safety, (l_min, l_max),
-            anticipated_bounds(stations, ref_min, ref_max, slope), slope,
+            anticipated_bounds(stations, ref_min, ref_max, slope), slope, seen,
         )
     if window == 0.0:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
@@ -227,6 +233,7 @@ def _cut_by_obstacles(
     bounds: tuple[FloatArray, FloatArray],
     reference: tuple[FloatArray, FloatArray],
     slope: float,
+    seen: BoolArray | None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Eqs. 13-16: the constraint ``bounds`` cut at the stations each target covers; the
     ``reference`` bounds cut by the same box tapered at ``slope`` metres per metre of
@@ -251,9 +258,11 @@ def _cut_by_obstacles(
     # cell, and the front / rear row of the MPC's next step)
     gap = np.maximum(np.maximum(boxes.s_min - stations, stations - boxes.s_max), 0.0)
     closing = np.abs(1.0 - prediction.rows[:, 4:5] / arrival_speed(ego))
-    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - 1.5 * ds, 0.0)
+    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - 4.0 * ds, 0.0)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
     covered &= on_road
+    if seen is not None:
+        covered &= seen[:, None]
     for k in range(len(prediction.tracks)):
         cov = covered[k]
         side = cov

@@ -168,7 +168,7 @@ class ProposedPlanner:
         corridor = build_corridor(
             stations, rough, inp.ego, prediction, inp.lanes,
             cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
-            continued_corridor(inp.previous, origin),
+            continued_corridor(inp.previous, origin), grid.seen,
         )
         t3 = time.perf_counter()
         mpc, backend = self.structure(ds)

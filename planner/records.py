@@ -131,7 +131,8 @@ class Grid:
 
     ``occupied[i, j]`` is True when cell (s[i], l[j]) intersects an inflated obstacle box at the
     time the ego reaches s[i]. ``mode`` is ``"fine"`` (a target within the horizon) or
-    ``"cruise"`` (single lateral cell, dl = 0).
+    ``"cruise"`` (single lateral cell, dl = 0). ``seen[k]`` is True when target k's box
+    overlaps some station of the grid on the road (the rough path took it into account).
     """
 
     s: FloatArray
@@ -140,6 +141,7 @@ class Grid:
     dl: float
     occupied: BoolArray
     mode: str
+    seen: BoolArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
