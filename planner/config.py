@@ -164,10 +164,18 @@ class CorridorConfig:
     sets how fast the corridor bounds may move along s (``lane_width / window`` and
     ``2 * lane_width / window`` metres per metre), starting from the ego's footprint
     (:mod:`planner.corridor`).
+
+    ``cut_release`` [m]: how far past the stations where a target cuts the constraint rows
+    the reference still keeps the cut before it tapers off (:mod:`planner.corridor`). The
+    MPC path rounds the reference's corners over about ``sqrt(w_l' / w_l)`` = 22 m with the
+    paper's weights, so with less than that the path runs into the rows the target cuts and
+    is pushed back whenever the cut's last station comes or goes.
     """
+
 
     lane_change_time: float = 4.5
     min_window: float = 30.0
+    cut_release: float = 25.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -278,6 +286,42 @@ class MpcConfig:
 
 
 @dataclass(frozen=True)
+class CurvatureConfig:
+    """Bound on the refined path's curvature (not in the paper; ``enabled = false`` drops it).
+
+    The path's curvature is, to first order in l' and in ``kappa_ref * l`` (both a few per
+    cent on a highway), ``l'' + kappa_ref``; every MPC station keeps it within
+    ``±`` :meth:`limit` at the ego's speed v: the smaller of the comfort limit
+    ``lateral_acceleration / v²`` and the steering limit ``tan(max_road_wheel_angle) /
+    wheelbase``. 2 m/s² is a comfortable highway lane change (the paper's proposed planner
+    peaks at 1.0-3.5 m/s²); the steering limit is the baseline's (Apollo's 8.2 rad steering-wheel
+    angle over the BMW's ratio 13, wheelbase 2.975 m). When no path within the comfort limit
+    avoids the targets (a car cutting in close ahead), the planner solves again within the
+    steering limit alone before it falls back; the fallback paths keep the comfort limit
+    (:func:`planner.fallback.blend_length`).
+    """
+
+
+    lateral_acceleration: float = 2.0
+    max_road_wheel_angle: float = 0.631
+    wheelbase: float = 2.975
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        _require_positive(self, ("lateral_acceleration", "max_road_wheel_angle", "wheelbase"))
+
+    def steering_limit(self) -> float:
+        """Largest |l'' + kappa_ref| [1/m] the steering allows (inf when disabled)."""
+        if not self.enabled:
+            return math.inf
+        return math.tan(self.max_road_wheel_angle) / self.wheelbase
+
+    def limit(self, speed: float) -> float:
+        """Largest |l'' + kappa_ref| [1/m] at speed ``speed`` [m/s] (inf when disabled)."""
+        return min(self.lateral_acceleration / max(speed, 1.0) ** 2, self.steering_limit())
+
+
+@dataclass(frozen=True)
 class FallbackConfig:
     """Fallback when the QP fails: reuse the previous plan if it still reaches
     ``min_cover`` metres ahead of the ego, else keep the current lane. Either path is joined to
@@ -320,6 +364,7 @@ class ProposedConfig:
     cost: CostConfig = field(default_factory=CostConfig)
     corridor: CorridorConfig = field(default_factory=CorridorConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
+    curvature: CurvatureConfig = field(default_factory=CurvatureConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
     stitch: StitchConfig = field(default_factory=StitchConfig)
 

@@ -161,6 +161,7 @@ def build_corridor(
     start_l: float | None = None,
     continued: Corridor | None = None,
     seen: BoolArray | None = None,
+    release: float = 0.0,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
@@ -173,7 +174,7 @@ def build_corridor(
     ``seen`` (all when None; :attr:`planner.records.Grid.seen`) cut the constraint: a box
     the grid did not reach is one the rough path could not avoid (the corridor's last cell,
     wider than the grid's, can reach a target moving along with the ego that the grid's
-    end does not).
+    end does not). ``release`` is :attr:`CorridorConfig.cut_release`.
     """
     order = np.argsort(rough.s, kind="stable")
     l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
@@ -191,7 +192,7 @@ def build_corridor(
     if prediction.tracks:
         l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
             stations, rough, ego, prediction, lanes, safety, (l_min, l_max),
-            anticipated_bounds(stations, ref_min, ref_max, slope), slope, seen,
+            anticipated_bounds(stations, ref_min, ref_max, slope), slope, seen, release,
         )
     if window == 0.0:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
@@ -234,12 +235,14 @@ def _cut_by_obstacles(
     reference: tuple[FloatArray, FloatArray],
     slope: float,
     seen: BoolArray | None,
+    release: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Eqs. 13-16: the constraint ``bounds`` cut at the stations each target covers; the
-    ``reference`` bounds cut by the same box tapered at ``slope`` metres per metre of
-    longitudinal distance from it (a continuous function of the box's position, so a
-    target that moves by less than a station moves the reference by less than a station's
-    taper). Returns the constraint and the reference bounds (lower, upper each)."""
+    ``reference`` bounds cut by the same box held ``release`` metres beyond the rows it cuts
+    and tapered at ``slope`` metres per metre of longitudinal distance beyond that (a
+    continuous function of the box's position, so a target that moves by less than a
+    station moves the reference by less than a station's taper). Returns the constraint and
+    the reference bounds (lower, upper each)."""
     lo, hi = bounds[0].copy(), bounds[1].copy()
     ref_lo, ref_hi = reference[0].copy(), reference[1].copy()
     path_l = np.interp(stations, rough.s, rough.l)
@@ -255,10 +258,12 @@ def _cut_by_obstacles(
     # gap between station and box at the ego's arrival there as distance the ego travels
     # until it meets the box (or since it left it; the gap closes at 1 - vs / v per metre),
     # beyond the 1.5 stations over which the box still cuts the constraint rows (half a
-    # cell, and the front / rear row of the MPC's next step)
+    # cell, and the front / rear row of the MPC's next step) and the release
     gap = np.maximum(np.maximum(boxes.s_min - stations, stations - boxes.s_max), 0.0)
     closing = np.abs(1.0 - prediction.rows[:, 4:5] / arrival_speed(ego))
-    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - 4.0 * ds, 0.0)
+    held = 1.5 * ds + release
+    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - held, 0.0)
+
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
     covered &= on_road
     if seen is not None:

@@ -71,7 +71,24 @@ def hermite_decay(sigma: FloatArray, length: float) -> tuple[FloatArray, ...]:
     return tuple(np.where(inside, h, 0.0) for h in (*h0, *h1))
 
 
+def blend_length(path: RefinedPath, ego: EgoFrenetState, minimum: float, room: float) -> float:
+    """The shortest blend of :func:`joined_to_ego`, at least ``minimum`` metres, that changes
+    l'' by no more than ``room`` [1/m] (the curvature bound minus what the path uses itself).
+
+    The blend's l'' is linear between its ends: ``-6 e0 / L² - 4 e1 / L`` at the ego and
+    ``6 e0 / L² + 2 e1 / L`` at its end, for the offsets e0 in l and e1 in l'; both stay within
+    ``room`` once ``L >= (4 |e1| + sqrt(16 e1² + 24 |e0| room)) / (2 room)``. A path that has
+    no room left (a curve tighter than the bound) is blended over ``minimum`` metres.
+    """
+    e0 = abs(ego.l - float(np.interp(ego.s, path.s, path.l)))
+    e1 = abs(ego.dl - float(np.interp(ego.s, path.s, path.dl)))
+    if not room > 0.0:
+        return minimum
+    return max(minimum, (4.0 * e1 + np.sqrt(16.0 * e1**2 + 24.0 * e0 * room)) / (2.0 * room))
+
+
 def joined_to_ego(path: RefinedPath, ego: EgoFrenetState, length: float) -> RefinedPath:
+
     """``path`` plus the decaying offset that makes it start at the ego's (l, l')."""
     e0 = ego.l - float(np.interp(ego.s, path.s, path.l))
     e1 = ego.dl - float(np.interp(ego.s, path.s, path.dl))

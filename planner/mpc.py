@@ -133,8 +133,9 @@ def b_sub(l_min_f: float, l_max_f: float, l_min_b: float, l_max_b: float, w: flo
 class CondensedMpc:
     """The precomputed condensed QP of one MPC structure (see the module docstring).
 
-    Rows of ``M``: 2 corridor rows per step (front, rear) then 2 rate rows per step
-    (Δl', Δl''); ``Mx`` maps x_0 into those rows; ``lower = base_lo - Mx x_0``.
+    Rows of ``M``: 2 corridor rows per step (front, rear), 2 rate rows per step (Δl', Δl'')
+    and 1 curvature row per step (l''); ``Mx`` maps x_0 into those rows;
+    ``lower = base_lo - Mx x_0``.
     """
 
     config: MpcConfig
@@ -167,11 +168,12 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
     Fx = 2.0 * wg.T @ phi
     Fr = 2.0 * wg.T[:, 0::3]
     d1, d2 = geometry.d_front, geometry.d_rear
-    sel = np.zeros((4 * n, 3 * n))
-    sel_x0 = np.zeros((4 * n, 3))
+    sel = np.zeros((5 * n, 3 * n))
+    sel_x0 = np.zeros((5 * n, 3))
     for k in range(n):
         sel[2 * k, 3 * k : 3 * k + 2] = (1.0, d1)
         sel[2 * k + 1, 3 * k : 3 * k + 2] = (1.0, -d2)
+        sel[4 * n + k, 3 * k + 2] = 1.0
         r = 2 * n + 2 * k
         sel[r, 3 * k + 1] = 1.0
         sel[r + 1, 3 * k + 2] = 1.0
@@ -206,9 +208,13 @@ class HorizonBounds:
     l_ref: FloatArray
 
 
-def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
+def horizon_bounds(
+    mpc: CondensedMpc, corridor: Corridor, ddl_bounds: tuple[FloatArray, FloatArray]
+) -> HorizonBounds:
     """Bounds and references of the N receding solves from a corridor of >= 2N + 1 stations
-    (station 0 at the ego; solve k's step i has its rows from :func:`influence_indices`)."""
+    (station 0 at the plan's start; solve k's step i has its rows from
+    :func:`influence_indices`) and the bounds on l'' at the same stations (``ddl_bounds``,
+    lower and upper; solve k's step i is bounded at station k + i)."""
     n = mpc.config.horizon
     if corridor.s.size < 2 * n + 1:
         raise PlannerInputError(
@@ -218,15 +224,18 @@ def horizon_bounds(mpc: CondensedMpc, corridor: Corridor) -> HorizonBounds:
     g = mpc.geometry
     k = np.arange(n)[:, None]
     fi, bi = influence_indices(n, mpc.ds, g.d_front, g.d_rear, k, corridor.s.size - 1)
-    lower = np.empty((n, 4 * n))
-    upper = np.empty((n, 4 * n))
+    lower = np.empty((n, 5 * n))
+    upper = np.empty((n, 5 * n))
     lower[:, 0 : 2 * n : 2] = corridor.l_min[fi] + half
     upper[:, 0 : 2 * n : 2] = corridor.l_max[fi] - half
     lower[:, 1 : 2 * n : 2] = corridor.l_min[bi] + half
     upper[:, 1 : 2 * n : 2] = corridor.l_max[bi] - half
     rate = np.tile([mpc.config.delta_dl_max, mpc.config.delta_ddl_max], n)
-    lower[:, 2 * n :] = -rate
-    upper[:, 2 * n :] = rate
+    lower[:, 2 * n : 4 * n] = -rate
+    upper[:, 2 * n : 4 * n] = rate
+    station = k + np.arange(1, n + 1)
+    lower[:, 4 * n :] = ddl_bounds[0][station]
+    upper[:, 4 * n :] = ddl_bounds[1][station]
     centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
     return HorizonBounds(lower=lower, upper=upper, l_ref=centre[k + np.arange(1, n + 1)])
 
@@ -282,14 +291,22 @@ class RecedingResult:
 
 
 def receding_horizon(
-    mpc: CondensedMpc, backend: QpBackend, x_start: FloatArray, corridor: Corridor
+    mpc: CondensedMpc,
+    backend: QpBackend,
+    x_start: FloatArray,
+    corridor: Corridor,
+    ddl_bounds: tuple[FloatArray, FloatArray] | None = None,
 ) -> RecedingResult:
     """Algorithm 1, lines 5-10: N solves, apply each first input, shift the window by Δs.
 
-    Returns N + 1 points s, l, l', l'', l''' (the last l''' is 0: no input follows it).
+    ``ddl_bounds`` bound l'' at the corridor's stations (unbounded when None). Returns N + 1
+    points s, l, l', l'', l''' (the last l''' is 0: no input follows it).
     """
     n = mpc.config.horizon
-    bounds = horizon_bounds(mpc, corridor)
+    if ddl_bounds is None:
+        ddl_bounds = (np.full(corridor.s.size, -np.inf), np.full(corridor.s.size, np.inf))
+    bounds = horizon_bounds(mpc, corridor, ddl_bounds)
+
     f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
     states = np.empty((n + 1, 3))
     inputs = np.zeros(n + 1)

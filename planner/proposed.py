@@ -25,13 +25,14 @@ import numpy as np
 from planner.config import ProposedConfig
 from planner.corridor import build_corridor
 from planner.dijkstra import SearchResult, search_layered
-from planner.fallback import joined_to_ego, keep_lane_path, shifted_previous
+from planner.fallback import blend_length, joined_to_ego, keep_lane_path, shifted_previous
 from planner.grid import build_grid
-from planner.mpc import CondensedMpc, condense, receding_horizon
+from planner.mpc import CondensedMpc, RecedingResult, condense, receding_horizon
 from planner.obstacles import Prediction
 from planner.qp import QpBackend, make_backend
 from planner.records import (
     Corridor,
+    FloatArray,
     Grid,
     Plan,
     PlanningInput,
@@ -53,6 +54,11 @@ def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> 
         dist_on_path = search.dist[np.arange(grid.s.size), search.cells]
         first = int(np.argmax(dist_on_path >= right_penalty))
     return float(grid.s[max(first - 1, 0)])
+
+
+def reference_curvature(inp: PlanningInput, s: FloatArray) -> FloatArray:
+    """The reference line's curvature at stations ``s`` (0 without ``inp.curvature``)."""
+    return np.zeros_like(s) if inp.curvature is None else inp.curvature.at(s)
 
 
 def previous_step(previous: Plan | None) -> float | None:
@@ -107,8 +113,16 @@ class ProposedPlanner:
             message += "; keeping lane"
         else:
             message += "; previous plan shifted"
-        path = joined_to_ego(path, inp.ego, cfg.fallback.blend_distance)
+        room = self.curvature_limit(inp) - float(
+            np.max(np.abs(path.ddl + reference_curvature(inp, path.s)))
+        )
+        length = blend_length(path, inp.ego, cfg.fallback.blend_distance, room)
+        path = joined_to_ego(path, inp.ego, length)
         return Plan(planner=self.name, status=status, message=message, path=path, **parts)  # type: ignore[arg-type]
+
+    def curvature_limit(self, inp: PlanningInput) -> float:
+        """Largest |l'' + kappa_ref| of a plan at the ego's speed (:class:`CurvatureConfig`)."""
+        return self.config.curvature.limit(inp.ego.speed)
 
     def plan(self, inp: PlanningInput) -> Plan:
         """One planning cycle (see the module docstring for the outcomes)."""
@@ -168,11 +182,23 @@ class ProposedPlanner:
         corridor = build_corridor(
             stations, rough, inp.ego, prediction, inp.lanes,
             cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
-            continued_corridor(inp.previous, origin), grid.seen,
+            continued_corridor(inp.previous, origin), grid.seen, cfg.corridor.cut_release,
         )
         t3 = time.perf_counter()
         mpc, backend = self.structure(ds)
-        result = receding_horizon(mpc, backend, origin.x, corridor)
+        kappa = reference_curvature(inp, stations)
+        comfort, steering = self.curvature_limit(inp), cfg.curvature.steering_limit()
+        result = receding_horizon(
+            mpc, backend, origin.x, corridor, (-comfort - kappa, comfort - kappa)
+        )
+        bound = "comfort"
+        if result.path is None and steering > comfort:
+            retry = receding_horizon(
+                mpc, backend, origin.x, corridor, (-steering - kappa, steering - kappa)
+            )
+            result = RecedingResult(retry.path, result.solves + retry.solves,
+                                    result.iterations + retry.iterations)
+            bound = "steering"
         t4 = time.perf_counter()
         times = StageTimes(
             grid=t1 - t0, search=t2 - t0, corridor=t3 - t2, mpc=t4 - t3, total=t4 - t0
@@ -193,7 +219,10 @@ class ProposedPlanner:
         return Plan(
             planner=self.name,
             status=PlanStatus.OK,
-            message=f"{grid.mode} grid, {'stitched' if origin.stitched else 'measured'} start",
+            message=(
+                f"{grid.mode} grid, {'stitched' if origin.stitched else 'measured'} start, "
+                f"{bound} curvature bound"
+            ),
             grid=grid,
             rough=rough,
             corridor=corridor,

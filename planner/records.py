@@ -234,11 +234,42 @@ class Plan:
     qp_iterations: int = 0
 
 
+# [m] stations relative to the ego at which a caller samples the reference curvature: 20 m
+# behind (a plan starts up to one MPC step behind the ego) to 600 m ahead (the longest plan,
+# the baseline's 8 s horizon at 250 km/h, is 556 m), every 5 m
+CURVATURE_OFFSETS = np.arange(-20.0, 601.0, 5.0)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceCurvature:
+    """Curvature ``kappa`` [1/m] of the road's reference line (positive turning left) at
+    increasing stations ``s`` around and ahead of the ego; linear in between, held beyond the
+    ends (:meth:`at`)."""
+
+    s: FloatArray
+    kappa: FloatArray
+
+    def __post_init__(self) -> None:
+        if self.s.shape != self.kappa.shape or self.s.size < 1:
+            raise PlannerInputError(
+                f"ReferenceCurvature: s {self.s.shape} and kappa {self.kappa.shape} must be "
+                "non-empty and of the same shape"
+            )
+        if not (np.all(np.isfinite(self.s)) and np.all(np.isfinite(self.kappa))):
+            raise PlannerInputError("ReferenceCurvature: s and kappa must be finite")
+
+    def at(self, s: FloatArray) -> FloatArray:
+        """The curvature at stations ``s``."""
+        return np.interp(s, self.s, self.kappa)
+
+
 @dataclass(frozen=True)
 class PlanningInput:
-    """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback)."""
+    """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback).
+    ``curvature`` is the reference line's curvature ahead (None: a straight reference line)."""
 
     ego: EgoFrenetState
     obstacles: tuple[ObstacleTrack, ...]
     lanes: LaneLayout
     previous: Plan | None = None
+    curvature: ReferenceCurvature | None = None

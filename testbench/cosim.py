@@ -32,7 +32,15 @@ from scipy.interpolate import CubicHermiteSpline
 
 from planner.interface import Planner
 from planner.obstacles import obstacle_rows
-from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
+from planner.records import (
+    CURVATURE_OFFSETS,
+    EgoFrenetState,
+    FloatArray,
+    LaneLayout,
+    Plan,
+    PlanningInput,
+    ReferenceCurvature,
+)
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
 from testbench.road import Road, frenet_derivatives
@@ -244,9 +252,11 @@ class CoSimulation:
         dl, ddl = frenet_derivatives(l, math.atan2(math.sin(course - th), math.cos(course - th)),
                                      curvature, k_ref, dk_ref)
         tracks = traffic.tracks()
+        ref = self.road.reference(s + CURVATURE_OFFSETS)
         inp = PlanningInput(
             ego=EgoFrenetState(s, l, dl, ddl, math.hypot(out.vx, out.vy)),
             obstacles=tracks, lanes=lanes, previous=previous,
+            curvature=ReferenceCurvature(ref.s, ref.kappa),
         )
         t0 = time.perf_counter()
         plan = self.planner.plan(inp)

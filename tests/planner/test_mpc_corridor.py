@@ -125,7 +125,7 @@ def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
     wide = Corridor(
         s=ds * np.arange(2 * n + 1), l_min=np.full(2 * n + 1, -50.0), l_max=np.full(2 * n + 1, 50.0)
     )
-    bounds = horizon_bounds(mpc, wide)
+    bounds = horizon_bounds(mpc, wide, (np.full(2 * n + 1, -np.inf), np.full(2 * n + 1, np.inf)))
     for solver in ("daqp", "osqp"):
         backend = make_backend(solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
         shift = mpc.Mx @ x0

@@ -33,7 +33,11 @@ def test_car_ahead_is_passed_on_the_left():
     assert plan.status is PlanStatus.OK and plan.grid.mode == "fine"
     # clear of the grid box (half widths 0.925 + 0.934 + margin 0.3), never right
     assert plan.rough.l.max() > 2.159 and plan.rough.l.min() >= 0.0
-    assert plan.path.l[-1] > 1.0 and plan.qp_solves == 20
+    # 12 m from the box at 5.6 m/s closing: no lane change within 2 m/s² (it needs 81 m at
+    # l'' = ±2 / 30.6²), so the comfort-bounded solve fails at once and the steering-limited
+    # one (20 solves) passes the car
+    assert plan.path.l[-1] > 1.0 and plan.qp_solves == 21
+    assert "steering curvature bound" in plan.message
     assert plan.path.s.size == 21 and plan.path.s[0] == 0.0
 
 
