@@ -172,7 +172,6 @@ class CorridorConfig:
     is pushed back whenever the cut's last station comes or goes.
     """
 
-
     lane_change_time: float = 4.5
     min_window: float = 30.0
     cut_release: float = 25.0
@@ -301,7 +300,6 @@ class CurvatureConfig:
     (:func:`planner.fallback.blend_length`).
     """
 
-
     lateral_acceleration: float = 2.0
     max_road_wheel_angle: float = 0.631
     wheelbase: float = 2.975
@@ -343,11 +341,16 @@ class StitchConfig:
     heading l' within ``heading_tolerance`` of the plan's, the new plan starts from the
     previous plan's (l, l', l'') there; otherwise (or with ``enabled`` off) from the measured
     state. Both planners use this rule, so they are compared with the same replanning.
+
+    ``road_anchored``: the plan starts at the station of a grid fixed to the road at or
+    behind the ego (:func:`planner.stitching.anchored_start`), for both planners; False starts
+    it at the ego, as the paper (and Apollo) do.
     """
 
     lateral_tolerance: float = 0.3
     heading_tolerance: float = 0.03
     enabled: bool = True
+    road_anchored: bool = True
 
     def __post_init__(self) -> None:
         _require_positive(self, ("lateral_tolerance", "heading_tolerance"))

@@ -81,8 +81,11 @@ def grid_station(s: float, ds: float) -> float:
 def anchored_start(
     ego: EgoFrenetState, previous: Plan | None, ds: float, config: StitchConfig
 ) -> StartState:
-    """The start state at the road-grid station at or behind the ego (module docstring)."""
+    """The start state at the road-grid station at or behind the ego (module docstring); at
+    the ego without ``StitchConfig.road_anchored``."""
     at_ego = start_state(ego, previous, config)
+    if not config.road_anchored:
+        return at_ego
     s0 = grid_station(ego.s, ds)
     if at_ego.stitched:
         assert previous is not None

@@ -109,6 +109,11 @@ class DpPathConfig:
     out_of_road_cost: float = 1e8  # path_out_lane_cost, per evaluation point off the road
     risk_cost: float = 20.0  # Apollo's hard-coded 20 * sigmoid(obstacle_risk_distance - d)
     risk_distance: float = 2.0  # [m] obstacle_risk_distance
+    # departures from Apollo for consistency between cycles (see dp_path.level_stations and
+    # lateral_samples); False / True restore Apollo's rules
+    road_anchored: bool = True
+    heading_scaled_range: bool = False
+    consistency_cost: float = 300.0  # per m² of offset from the previous DP path; 0: Apollo's
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -116,10 +121,13 @@ class DpPathConfig:
             tuple(
                 n
                 for n in _all_names(self)
-                if n not in ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost")
+                if n not in ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
+                             "road_anchored", "heading_scaled_range", "consistency_cost")
             ),
         )
-        _require_non_negative(self, ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost"))
+        _require_non_negative(self, ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
+                                     "consistency_cost"))
+
         if not isinstance(self.points_per_range, int) or self.points_per_range < 2:
             raise ValueError(
                 f"DpPathConfig.points_per_range is {self.points_per_range!r}; expected an int >= 2"

@@ -11,7 +11,12 @@ Each edge costs (:func:`level_edge_costs`, all edges of a level at once)
 * obstacles: ``risk_cost · sigmoid(risk_distance - d)`` per metre for every target at box gap
   d, plus the count of points in collision (:mod:`planner.baseline.clearance`);
 * out of road: ``out_of_road_cost`` per metre with the ego's side past a road edge;
-* on the last level ``end_l_cost · Δl²``.
+* on the last level ``end_l_cost · Δl²``;
+* consistency (not Apollo's): ``consistency_cost · (l - l_prev)²`` at every level, with
+  ``l_prev`` the previous cycle's DP path there when the plan is stitched to it. Apollo's
+  nodes end every edge with l' = l'' = 0, so a lane change is a staircase over the levels,
+  and which sample the staircase takes at the next level flips between nearly equal costs
+  as the ego's first edge shortens; each flip moves the QP path by a sample spacing (0.39 m).
 
 As Apollo's ``ComparableCost``, paths compare first by collisions and then by cost, so the
 search (:func:`search`) returns a collision-free path whenever one exists.
@@ -21,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,7 +41,7 @@ from planner.baseline.quintic import (
     squared_derivative_integral,
 )
 from planner.obstacles import Prediction
-from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInput
+from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInput, RoughPath
 
 IntArray = NDArray[np.int64]
 _MIN_LEVEL_STEP = 1.0  # [m] Apollo's kMinAllowedSampleStep
@@ -92,17 +97,36 @@ def level_step(speed: float, config: DpPathConfig) -> float:
     )
 
 
-def level_stations(ego: EgoFrenetState, config: DpPathConfig, total: float) -> FloatArray:
-    """Stations of levels 0..K (Apollo ``WaypointSampler``): steps of :func:`level_step` up to
-    ``total`` metres ahead, a last step shorter than half a step merged into the one before."""
-    step = level_step(ego.speed, config)
-    stations = [0.0]
-    travelled = 0.0
-    while travelled < total:
-        travelled = total if travelled + 1.5 * step > total else travelled + step
-        if travelled - stations[-1] >= _MIN_LEVEL_STEP:
-            stations.append(travelled)
-    return ego.s + np.asarray(stations)
+def level_stations(
+    s0: float, speed: float, config: DpPathConfig, total: float, continued: bool = False
+) -> FloatArray:
+    """Stations of levels 0..K (Apollo ``WaypointSampler``): level 0 at the plan's start
+    ``s0``, then steps of :func:`level_step` (rounded to whole metres) up to ``total`` metres
+    ahead, a last step shorter than half a step merged into the one before.
+
+    With ``DpPathConfig.road_anchored`` the levels after the first lie on a grid fixed to the
+    road, ``s = k step``: the first is the first grid station at least half a step beyond
+    ``s0`` (at least ``_MIN_LEVEL_STEP`` when the DP is ``continued`` from the previous DP
+    path's state at ``s0``: the first edge is then the rest of that path's edge, however
+    short). The lattice then does not move with the ego from one cycle to the next (Apollo's
+    levels, at whole steps from the ego, move with it, and the DP's choice of a sample at a
+    level jumps as the level slides along a target). Without it the levels are whole steps
+    from ``s0``, as Apollo's.
+    """
+    step = float(round(level_step(speed, config)))
+    first = s0 + step
+    if config.road_anchored:
+        gap = _MIN_LEVEL_STEP if continued else 0.5 * step
+        first = step * math.ceil((s0 + gap) / step - 1e-9)
+    stations = [s0]
+    end = s0 + total
+    position = first
+    while stations[-1] < end:
+        position = end if position + 0.5 * step > end else position
+        if position - stations[-1] >= _MIN_LEVEL_STEP:
+            stations.append(position)
+        position += step
+    return np.asarray(stations)
 
 
 def lateral_samples(
@@ -111,9 +135,12 @@ def lateral_samples(
     """Lateral samples across the whole road: every lane centre plus points at the speed-scaled
     lateral step ``clip(step · (|l'| + rate), range_min, range_max) / (points_per_range - 1)``,
     rounded so that each lane holds a whole number of steps; only points that keep the ego's
-    side ``boundary_buffer`` inside the road edges."""
+    side ``boundary_buffer`` inside the road edges. The ego's |l'| enters only with
+    ``DpPathConfig.heading_scaled_range`` (Apollo's rule, which moves every sample with the
+    ego's heading from cycle to cycle)."""
+    heading = abs(ego.dl) if config.heading_scaled_range else 0.0
     lateral_range = np.clip(
-        step * (abs(ego.dl) + config.lateral_step_rate),
+        step * (heading + config.lateral_step_rate),
         config.lateral_range_min,
         config.lateral_range_max,
     )
@@ -134,12 +161,33 @@ def lateral_samples(
 
 
 def build_lattice(
-    ego: EgoFrenetState, lanes: LaneLayout, config: BaselineConfig, length: float
+    ego: EgoFrenetState,
+    lanes: LaneLayout,
+    config: BaselineConfig,
+    length: float,
+    s0: float | None = None,
+    continued: bool = False,
 ) -> DpLattice:
-    """Levels over ``length`` metres ahead and lateral samples for this cycle."""
+    """Levels over ``length`` metres from the plan's start ``s0`` (the ego's ``s`` when None;
+    the ego's (l, l', l'') is the start state there) and lateral samples for this cycle
+    (``continued``: :func:`level_stations`)."""
     step = level_step(ego.speed, config.dp)
     samples = lateral_samples(ego, lanes, step, config.dp, config.ego.width)
-    return DpLattice(level_s=level_stations(ego, config.dp, length), samples=samples)
+    start = ego.s if s0 is None else s0
+    levels = level_stations(start, ego.speed, config.dp, length, continued)
+    return DpLattice(level_s=levels, samples=samples)
+
+
+def rough_state(rough: RoughPath, s: float) -> tuple[float, float, float] | None:
+    """(l, l', l'') of a DP path sampled at equally spaced stations, at the station ``s``
+    (central differences; exact to O(h²) on the C²-continuous quintic chain), or None when
+    ``s`` is not an interior station of it."""
+    k = int(np.argmin(np.abs(rough.s - s)))
+    if not 0 < k < rough.s.size - 1 or abs(rough.s[k] - s) > 1e-6:
+        return None
+    h = float(rough.s[k + 1] - rough.s[k])
+    before, here, after = (float(v) for v in rough.l[k - 1 : k + 2])
+    return here, (after - before) / (2.0 * h), (after - 2.0 * here + before) / h**2
 
 
 def _offset_cost(offset: FloatArray, config: DpPathConfig) -> FloatArray:
@@ -240,11 +288,13 @@ def level_edge_costs(
     inp: PlanningInput,
     config: BaselineConfig,
     shapes: EdgeShapes | None = None,
+    previous: RoughPath | None = None,
 ) -> EdgeCosts:
     """Costs of all edges from level ``level`` to ``level + 1`` (evaluated in one go).
 
     Level 0 is the ego state (one node). ``shapes`` may pass in :func:`edge_shapes` of an
     equal level (same start kind, length and last-or-not) instead of recomputing it.
+    ``previous`` is the previous cycle's DP path, which the consistency term is measured from.
     """
     dp = config.dp
     if shapes is None:
@@ -257,6 +307,10 @@ def level_edge_costs(
         cost = cost + dp.risk_cost * (expit(dp.risk_distance - gap) @ shapes.weights)
     if level + 1 == len(lattice.level_s) - 1:
         cost = cost + dp.end_l_cost * (lattice.samples[None, :] - inp.lanes.reference_l) ** 2
+    end = float(lattice.level_s[level + 1])
+    if previous is not None and previous.s[0] <= end <= previous.s[-1]:
+        before = float(np.interp(end, previous.s, previous.l))
+        cost = cost + dp.consistency_cost * (lattice.samples[None, :] - before) ** 2
     collisions = near.collision.sum(axis=-1).astype(np.int64)
     return EdgeCosts(cost=cost, collisions=collisions, coeffs=shapes.coeffs)
 
@@ -332,17 +386,43 @@ def plan_dp_path(
     config: BaselineConfig,
     length: float,
     cache: EdgeShapeCache | None = None,
+    s0: float | None = None,
+    previous: RoughPath | None = None,
 ) -> DpPath:
-    """Sample, cost and search the DP path for ``inp`` over ``length`` metres ahead; the edge
-    shapes of the sampled levels come through ``cache`` (a fresh one when None, which still
-    shares them between the equal interior levels of this call). ``config`` must be the same
-    for every call with one cache."""
-    lattice = build_lattice(inp.ego, inp.lanes, config, length)
+    """Sample, cost and search the DP path for ``inp`` over ``length`` metres from ``s0``
+    (:func:`build_lattice`); the edge shapes of the sampled levels come through ``cache`` (a
+    fresh one when None, which still shares them between the equal interior levels of this
+    call). ``config`` must be the same for every call with one cache. ``previous`` is the
+    previous cycle's DP path when the plan is stitched to it: the consistency term is measured
+    from it and, with ``DpPathConfig.road_anchored``, the DP starts from its state at ``s0``
+    (so it repeats the previous DP path wherever its choice does not change). When that
+    finds no collision-free path (the previous path's first edge runs into a target that has
+    moved) the DP starts from the ego's (l, l', l'') instead, as Apollo's does."""
+    start = inp.ego.s if s0 is None else s0
     cache = cache if cache is not None else EdgeShapeCache()
-    edges = [level_edge_costs(lattice, 0, inp, config)]
+    state = rough_state(previous, start) if previous is not None else None
+    if state is not None and config.dp.road_anchored:
+        resumed = replace(inp, ego=replace(inp.ego, l=state[0], dl=state[1], ddl=state[2]))
+        lattice = build_lattice(resumed.ego, inp.lanes, config, length, start, True)
+        path = _search_lattice(resumed, config, lattice, cache, previous)
+        if path.collision_free:
+            return path
+    lattice = build_lattice(inp.ego, inp.lanes, config, length, start)
+    return _search_lattice(inp, config, lattice, cache, previous)
+
+
+def _search_lattice(
+    inp: PlanningInput,
+    config: BaselineConfig,
+    lattice: DpLattice,
+    cache: EdgeShapeCache,
+    previous: RoughPath | None,
+) -> DpPath:
+    """The DP over ``lattice`` from the ego's (l, l', l'') of ``inp`` (:func:`search`)."""
+    edges = [level_edge_costs(lattice, 0, inp, config, previous=previous)]
     for level in range(1, len(lattice.level_s) - 1):
         shapes = cache.shapes(lattice, level, inp, config)
-        edges.append(level_edge_costs(lattice, level, inp, config, shapes))
+        edges.append(level_edge_costs(lattice, level, inp, config, shapes, previous))
     choice, collisions, cost = search(edges)
     from_node = np.concatenate(([0], choice[:-1]))
     coeffs = np.stack([e.coeffs[a, b] for e, a, b in zip(edges, from_node, choice, strict=True)])

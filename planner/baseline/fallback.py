@@ -23,13 +23,13 @@ from planner.records import FloatArray, PlanningInput, RefinedPath
 
 
 def keep_lane_path(s: FloatArray, inp: PlanningInput, config: BaselineConfig) -> RefinedPath:
-    """The keep-lane path at stations ``s`` (ahead of the ego)."""
+    """The keep-lane path at stations ``s``, from the ego's (l, l', l'') at ``s[0]``."""
     ego, lanes, fb = inp.ego, inp.lanes, config.fallback
     length = max(ego.speed * fb.keep_lane_time, fb.keep_lane_min_length)
     centres = np.asarray(lanes.lane_centers or (lanes.reference_l,), dtype=float)
     target = float(centres[np.argmin(np.abs(centres - ego.l))])
     coeffs = quintic_coefficients((ego.l, ego.dl, ego.ddl), (target, 0.0, 0.0), length)
-    sigma = np.clip(np.asarray(s, dtype=float) - ego.s, 0.0, length)
+    sigma = np.clip(np.asarray(s, dtype=float) - s[0], 0.0, length)
     inside = sigma < length
     l, dl, ddl, dddl = (evaluate(coeffs, sigma, k) for k in range(4))
     return RefinedPath(

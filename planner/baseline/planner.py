@@ -54,11 +54,12 @@ class BaselinePlanner:
         self._solver = PiecewiseJerkSolver(self.config.qp)
         self._shapes = EdgeShapeCache()
 
-    def stations(self, inp: PlanningInput) -> FloatArray:
-        """QP stations for this cycle, from the ego's s over the speed-scaled horizon."""
+    def stations(self, inp: PlanningInput, s0: float) -> FloatArray:
+        """QP stations for this cycle, from the plan's start ``s0`` over the speed-scaled
+        horizon."""
         qp = self.config.qp
         n = round(qp.horizon(inp.ego.speed) / qp.ds) + 1
-        return inp.ego.s + qp.ds * np.arange(n)
+        return s0 + qp.ds * np.arange(n)
 
     def plan(self, inp: PlanningInput) -> Plan:
         """Plan one cycle; infeasible situations give ``fallback`` / ``blocked`` plans."""
@@ -67,10 +68,14 @@ class BaselinePlanner:
                 f"BaselinePlanner.plan expected a PlanningInput, got {type(inp).__name__}"
             )
         t0 = time.perf_counter()
-        inp, stitched = stitched_input(inp, self.config.stitching)
-        start = "from the previous plan" if stitched else "from the measured state"
-        s = self.stations(inp)
-        dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes)
+        begin = stitched_input(inp, self.config.stitching, self.config.qp.ds)
+        inp = begin.inp
+        start = "from the previous plan" if begin.stitched else "from the measured state"
+        s = self.stations(inp, begin.s0)
+        previous = inp.previous.rough if begin.stitched and inp.previous is not None else None
+        dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes, begin.s0,
+                          previous)
+
         dp_l, dp_dl, _ = dp.profile(s)
         rough = RoughPath(s=s, l=dp_l)
         t1 = time.perf_counter()

@@ -3,25 +3,36 @@
 Apollo does not replan from the measured vehicle state every cycle: while the vehicle stays
 close to the last trajectory (its ``FLAGS_replan_lateral_distance_threshold``, 0.5 m) the new
 plan starts from the last trajectory's state at the matched point. The baseline uses the
-proposed planner's rule for this (:func:`planner.stitching.start_state`, 0.3 m and 0.03 in
-l'), so that both planners are compared with the same replanning; here it replaces the ego's
-(l, l', l'') in the input the DP and the QP start from.
+proposed planner's rule for this (:func:`planner.stitching.anchored_start`, 0.3 m and 0.03 in
+l'), so that both planners are compared with the same replanning: the plan starts at the
+station of its 0.5 m road grid at or behind the ego, from the previous plan's state there
+(or the measured state carried back to it), which replaces the ego's (l, l', l'') in the
+input the DP and the QP start from.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from planner.config import StitchConfig
 from planner.records import PlanningInput
-from planner.stitching import start_state
+from planner.stitching import anchored_start
 
 
-def stitched_input(inp: PlanningInput, config: StitchConfig) -> tuple[PlanningInput, bool]:
-    """``inp`` with the ego's (l, l', l'') replaced by the previous plan's at the ego's station
-    when :func:`planner.stitching.start_state` says so; and whether it did."""
-    start = start_state(inp.ego, inp.previous, config)
-    if not start.stitched:
-        return inp, False
+@dataclass(frozen=True)
+class StitchedInput:
+    """The input with the ego's (l, l', l'') replaced by the plan's start state at ``s0``
+    (the ego's ``s`` is kept: the targets are predicted from the ego's real position)."""
+
+    inp: PlanningInput
+    s0: float
+    stitched: bool
+
+
+def stitched_input(inp: PlanningInput, config: StitchConfig, ds: float) -> StitchedInput:
+    """``inp`` with the start state of :func:`planner.stitching.anchored_start` on the road
+    grid of step ``ds``."""
+    start = anchored_start(inp.ego, inp.previous, ds, config)
     l, dl, ddl = (float(v) for v in start.x)
-    return replace(inp, ego=replace(inp.ego, l=l, dl=dl, ddl=ddl)), True
+    return StitchedInput(replace(inp, ego=replace(inp.ego, l=l, dl=dl, ddl=ddl)), start.s,
+                         start.stitched)
