@@ -114,6 +114,13 @@ class DpPathConfig:
     road_anchored: bool = True
     heading_scaled_range: bool = False
     consistency_cost: float = 300.0  # per m² of offset from the previous DP path; 0: Apollo's
+    # no passing on the right, as the proposed planner's C_p (CostConfig.block_right_pass): a
+    # sample more than right_band right of the reference lane costs right_pass_cost at every
+    # level, and a DP path that still goes there is refused (blocked) unless the ego starts
+    # there; block_right_pass = false is Apollo's DP, which passes on either side
+    block_right_pass: bool = True
+    right_pass_cost: float = 1e5  # [-] the proposed planner's C_p right of the reference lane
+    right_band: float = 0.1  # [m] the proposed planner's CostConfig.center_band
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -122,11 +129,12 @@ class DpPathConfig:
                 n
                 for n in _all_names(self)
                 if n not in ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
-                             "road_anchored", "heading_scaled_range", "consistency_cost")
+                             "road_anchored", "heading_scaled_range", "consistency_cost",
+                             "block_right_pass", "right_band")
             ),
         )
         _require_non_negative(self, ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
-                                     "consistency_cost"))
+                                     "consistency_cost", "right_band"))
 
         if not isinstance(self.points_per_range, int) or self.points_per_range < 2:
             raise ValueError(

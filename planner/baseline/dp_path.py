@@ -12,6 +12,8 @@ Each edge costs (:func:`level_edge_costs`, all edges of a level at once)
   d, plus the count of points in collision (:mod:`planner.baseline.clearance`);
 * out of road: ``out_of_road_cost`` per metre with the ego's side past a road edge;
 * on the last level ``end_l_cost · Δl²``;
+* no passing on the right (not Apollo's; the proposed planner's C_p):
+  ``right_pass_cost`` at every sample right of the reference lane unless the ego is there;
 * consistency (not Apollo's): ``consistency_cost · (l - l_prev)²`` at every level, with
   ``l_prev`` the previous cycle's DP path there when the plan is stitched to it. Apollo's
   nodes end every edge with l' = l'' = 0, so a lane change is a staircase over the levels,
@@ -40,7 +42,7 @@ from planner.baseline.quintic import (
     quintic_coefficients,
     squared_derivative_integral,
 )
-from planner.obstacles import Prediction
+from planner.obstacles import Prediction, boxes_along_path
 from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInput, RoughPath
 
 IntArray = NDArray[np.int64]
@@ -50,10 +52,12 @@ _MIN_LEVEL_STEP = 1.0  # [m] Apollo's kMinAllowedSampleStep
 @dataclass(frozen=True, eq=False)
 class DpLattice:
     """Level stations ``level_s`` (K+1,), level 0 at the ego, and the lateral ``samples`` (M,)
-    shared by levels 1..K."""
+    shared by levels 1..K; samples below ``refused_below`` pass right of the reference lane
+    (:func:`right_pass_limit`; None: no such rule this cycle)."""
 
     level_s: FloatArray
     samples: FloatArray
+    refused_below: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,15 +171,34 @@ def build_lattice(
     length: float,
     s0: float | None = None,
     continued: bool = False,
+    refused_below: float | None = None,
 ) -> DpLattice:
     """Levels over ``length`` metres from the plan's start ``s0`` (the ego's ``s`` when None;
     the ego's (l, l', l'') is the start state there) and lateral samples for this cycle
-    (``continued``: :func:`level_stations`)."""
+    (``continued``: :func:`level_stations`; ``refused_below``: :class:`DpLattice`)."""
     step = level_step(ego.speed, config.dp)
     samples = lateral_samples(ego, lanes, step, config.dp, config.ego.width)
     start = ego.s if s0 is None else s0
     levels = level_stations(start, ego.speed, config.dp, length, continued)
-    return DpLattice(level_s=levels, samples=samples)
+    return DpLattice(level_s=levels, samples=samples, refused_below=refused_below)
+
+
+def right_pass_limit(inp: PlanningInput, s: FloatArray, config: BaselineConfig) -> float | None:
+    """The offset below which a DP path passes right of the reference lane, while the rule is
+    on (``DpPathConfig.block_right_pass``), some target's buffered box lies on the road at the
+    stations ``s`` (there is something to pass; the proposed planner's grid is fine then) and
+    the ego does not start right of the reference lane; else None."""
+    dp = config.dp
+    limit = inp.lanes.reference_l - dp.right_band
+    if not dp.block_right_pass or inp.ego.l < limit or not inp.obstacles:
+        return None
+    boxes = boxes_along_path(
+        Prediction.of(inp.obstacles, inp.lanes, config.prediction), s, inp.ego,
+        inflate_s=config.buffers.longitudinal(inp.ego.speed),
+    )
+    on_road = (boxes.l_max > inp.lanes.l_right) & (boxes.l_min < inp.lanes.l_left)
+    met = (s >= boxes.s_min) & (s <= boxes.s_max) & on_road
+    return limit if bool(met.any()) else None
 
 
 def rough_state(rough: RoughPath, s: float) -> tuple[float, float, float] | None:
@@ -307,6 +330,8 @@ def level_edge_costs(
         cost = cost + dp.risk_cost * (expit(dp.risk_distance - gap) @ shapes.weights)
     if level + 1 == len(lattice.level_s) - 1:
         cost = cost + dp.end_l_cost * (lattice.samples[None, :] - inp.lanes.reference_l) ** 2
+    if lattice.refused_below is not None:
+        cost = cost + dp.right_pass_cost * (lattice.samples[None, :] < lattice.refused_below)
     end = float(lattice.level_s[level + 1])
     if previous is not None and previous.s[0] <= end <= previous.s[-1]:
         before = float(np.interp(end, previous.s, previous.l))
@@ -388,6 +413,7 @@ def plan_dp_path(
     cache: EdgeShapeCache | None = None,
     s0: float | None = None,
     previous: RoughPath | None = None,
+    refused_below: float | None = None,
 ) -> DpPath:
     """Sample, cost and search the DP path for ``inp`` over ``length`` metres from ``s0``
     (:func:`build_lattice`); the edge shapes of the sampled levels come through ``cache`` (a
@@ -397,17 +423,19 @@ def plan_dp_path(
     from it and, with ``DpPathConfig.road_anchored``, the DP starts from its state at ``s0``
     (so it repeats the previous DP path wherever its choice does not change). When that
     finds no collision-free path (the previous path's first edge runs into a target that has
-    moved) the DP starts from the ego's (l, l', l'') instead, as Apollo's does."""
+    moved) the DP starts from the ego's (l, l', l'') instead, as Apollo's does.
+    ``refused_below``: :class:`DpLattice`."""
     start = inp.ego.s if s0 is None else s0
     cache = cache if cache is not None else EdgeShapeCache()
     state = rough_state(previous, start) if previous is not None else None
     if state is not None and config.dp.road_anchored:
         resumed = replace(inp, ego=replace(inp.ego, l=state[0], dl=state[1], ddl=state[2]))
-        lattice = build_lattice(resumed.ego, inp.lanes, config, length, start, True)
+        lattice = build_lattice(resumed.ego, inp.lanes, config, length, start, True,
+                                refused_below)
         path = _search_lattice(resumed, config, lattice, cache, previous)
         if path.collision_free:
             return path
-    lattice = build_lattice(inp.ego, inp.lanes, config, length, start)
+    lattice = build_lattice(inp.ego, inp.lanes, config, length, start, False, refused_below)
     return _search_lattice(inp, config, lattice, cache, previous)
 
 

@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from planner.baseline.config import BaselineConfig
-from planner.baseline.dp_path import DpPath, EdgeShapeCache, plan_dp_path
+from planner.baseline.dp_path import EdgeShapeCache, plan_dp_path, right_pass_limit
 from planner.baseline.fallback import first_conflict_s, keep_lane_path
 from planner.baseline.path_bounds import PathBounds, path_bounds
 from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver
@@ -74,13 +74,18 @@ class BaselinePlanner:
         s = self.stations(inp, begin.s0)
         previous = inp.previous.rough if begin.stitched and inp.previous is not None else None
         dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes, begin.s0,
-                          previous)
+                          previous, right_pass_limit(inp, s, self.config))
 
         dp_l, dp_dl, _ = dp.profile(s)
         rough = RoughPath(s=s, l=dp_l)
         t1 = time.perf_counter()
+        refused = dp.lattice.refused_below
         if not dp.collision_free:
-            return self._blocked(inp, s, dp, dp_dl, rough, t0, t1)
+            why = f"no collision-free DP path ({dp.collisions} points in collision)"
+            return self._blocked(inp, s, why, dp_dl, rough, t0, t1)
+        if refused is not None and bool(np.any(dp.lattice.samples[dp.choice] < refused)):
+            why = "only DP paths passing right of the reference lane"
+            return self._blocked(inp, s, why, dp_dl, rough, t0, t1)
         bounds = path_bounds(s, dp_l, inp, self.config)
         t2 = time.perf_counter()
         solution = self._solver.solve(self._problem(inp, bounds, dp_l))
@@ -126,7 +131,7 @@ class BaselinePlanner:
         self,
         inp: PlanningInput,
         s: FloatArray,
-        dp: DpPath,
+        why: str,
         dp_dl: FloatArray,
         rough: RoughPath,
         t0: float,
@@ -146,10 +151,7 @@ class BaselinePlanner:
         return Plan(
             planner=self.name,
             status=PlanStatus.BLOCKED,
-            message=(
-                f"no collision-free DP path ({dp.collisions} points in collision); keep lane, "
-                f"stop before s = {stop_s:.1f} m"
-            ),
+            message=f"{why}; keep lane, stop before s = {stop_s:.1f} m",
             grid=None,
             rough=rough,
             corridor=None,

@@ -189,3 +189,26 @@ def test_path_state_integrates_the_piecewise_constant_jerk():
     for k in (100, 250, 333):
         end = path_state(p, float(p.s[k]) + 0.5)  # the next station, reached by integration
         np.testing.assert_allclose(end, (p.l[k + 1], p.dl[k + 1], p.ddl[k + 1]), atol=1e-6)
+
+
+def test_no_passing_on_the_right_like_the_proposed_planner():
+    # regression case 220's situation: the ego in the left lane, its reference lane, behind a
+    # slower car; only the right lane is free
+    lanes = LaneLayout.uniform(2, 3.5, 1)
+    inp = PlanningInput(ego=_ego(l=3.5), obstacles=(_target(60.0, 3.5),), lanes=lanes)
+    refused = BaselinePlanner().plan(inp)
+    assert refused.status is PlanStatus.BLOCKED and refused.stop_request
+    assert "passing right of the reference lane" in refused.message
+    np.testing.assert_allclose(refused.path.l, 3.5, atol=1e-9)  # keep lane
+    # stop 5 m before the keep-lane path's first conflict: the gap at arrival
+    # 60 - s (1 - 25 / 30.56) - 2.45 - 2.468 falls below the 15.28 m buffer from s = 218.9 m,
+    # first station 219.0 m
+    assert refused.stop_s == pytest.approx(214.0)
+    # Apollo's DP passes on either side: with the rule off the baseline passes on the right
+    apollo = BaselineConfig(dp=replace(DpPathConfig(), block_right_pass=False))
+    passed = BaselinePlanner(apollo).plan(inp)
+    assert passed.status is PlanStatus.OK
+    assert passed.path.l.min() < 1.75 - 0.934  # in the right lane beside the car
+    # the rule does not hold back an ego that starts right of the reference lane
+    from_right = BaselinePlanner().plan(replace(inp, ego=_ego(l=0.0)))
+    assert from_right.status is PlanStatus.OK
