@@ -316,6 +316,8 @@ class CurvatureConfig:
 
     def limit(self, speed: float) -> float:
         """Largest |l'' + kappa_ref| [1/m] at speed ``speed`` [m/s] (inf when disabled)."""
+        if not self.enabled:
+            return math.inf
         return min(self.lateral_acceleration / max(speed, 1.0) ** 2, self.steering_limit())
 
 

@@ -74,13 +74,21 @@ def lane_corridor(
     sample_l: FloatArray,
     lanes: LaneLayout,
     window: float,
+    reach: float = 0.0,
 ) -> tuple[FloatArray, FloatArray]:
     """Target lane bounds at ``stations``: the lane of the path at the station and every lane
-    visited by the samples at most ``window`` metres ahead of it, clipped to the road."""
+    visited by the samples at most ``window`` metres ahead of it or ``reach`` metres either
+    side of it, clipped to the road.
+
+    ``reach`` is how far the MPC rows that use a station's bounds reach (eq. 27: the ego's
+    front and rear at the steps ``ceil(d / Δs)`` stations away): a station must hold every
+    lane the rough path is in over that stretch, or where the rough path crosses a lane line
+    between two stations the lanes on either side would not overlap and no path could follow
+    it (with the paper's corridor, ``window`` = 0, every bench situation failed so)."""
     centers = np.asarray(lanes.lane_centers, dtype=float)
     lane = lane_index(sample_l, lanes)
     ahead = sample_s[None, :] - stations[:, None]
-    near = (ahead >= 0.0) & (ahead <= window)
+    near = (ahead >= -reach) & (ahead <= max(window, reach))
     own = lane_index(np.interp(stations, sample_s, sample_l), lanes)
     lo_lane = np.minimum(np.where(near, lane[None, :], len(centers)).min(axis=1), own)
     hi_lane = np.maximum(np.where(near, lane[None, :], -1).max(axis=1), own)
@@ -162,6 +170,7 @@ def build_corridor(
     continued: Corridor | None = None,
     seen: BoolArray | None = None,
     release: float = 0.0,
+    reach: float = 0.0,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
@@ -174,10 +183,11 @@ def build_corridor(
     ``seen`` (all when None; :attr:`planner.records.Grid.seen`) cut the constraint: a box
     the grid did not reach is one the rough path could not avoid (the corridor's last cell,
     wider than the grid's, can reach a target moving along with the ego that the grid's
-    end does not). ``release`` is :attr:`CorridorConfig.cut_release`.
+    end does not). ``release`` is :attr:`CorridorConfig.cut_release`, ``reach`` the MPC rows'
+    (:func:`lane_corridor`).
     """
     order = np.argsort(rough.s, kind="stable")
-    l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
+    l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window, reach)
     ref_min, ref_max = l_min, l_max
     if window > 0.0:
         half, slope = 0.5 * ego_width, 2.0 * lanes.lane_width / window

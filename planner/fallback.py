@@ -78,11 +78,12 @@ def blend_length(path: RefinedPath, ego: EgoFrenetState, minimum: float, room: f
     The blend's l'' is linear between its ends: ``-6 e0 / L² - 4 e1 / L`` at the ego and
     ``6 e0 / L² + 2 e1 / L`` at its end, for the offsets e0 in l and e1 in l'; both stay within
     ``room`` once ``L >= (4 |e1| + sqrt(16 e1² + 24 |e0| room)) / (2 room)``. A path that has
-    no room left (a curve tighter than the bound) is blended over ``minimum`` metres.
+    no room left (a curve tighter than the bound), or unlimited room (no bound), is blended
+    over ``minimum`` metres.
     """
     e0 = abs(ego.l - float(np.interp(ego.s, path.s, path.l)))
     e1 = abs(ego.dl - float(np.interp(ego.s, path.s, path.dl)))
-    if not room > 0.0:
+    if not 0.0 < room < np.inf:
         return minimum
     return max(minimum, (4.0 * e1 + np.sqrt(16.0 * e1**2 + 24.0 * e0 * room)) / (2.0 * room))
 

@@ -18,11 +18,12 @@ rule (:mod:`planner.stitching`).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from planner.config import ProposedConfig
+from planner.config import EgoGeometry, ProposedConfig
 from planner.corridor import build_corridor
 from planner.dijkstra import SearchResult, search_layered
 from planner.fallback import blend_length, joined_to_ego, keep_lane_path, shifted_previous
@@ -59,6 +60,11 @@ def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> 
 def reference_curvature(inp: PlanningInput, s: FloatArray) -> FloatArray:
     """The reference line's curvature at stations ``s`` (0 without ``inp.curvature``)."""
     return np.zeros_like(s) if inp.curvature is None else inp.curvature.at(s)
+
+
+def row_reach(ego: EgoGeometry, ds: float) -> float:
+    """How far [m] the corridor rows of one MPC step reach along s (eq. 27's f_i, b_i)."""
+    return ds * math.ceil(max(ego.d_front, ego.d_rear) / ds)
 
 
 def previous_step(previous: Plan | None) -> float | None:
@@ -183,6 +189,7 @@ class ProposedPlanner:
             stations, rough, inp.ego, prediction, inp.lanes,
             cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
             continued_corridor(inp.previous, origin), grid.seen, cfg.corridor.cut_release,
+            row_reach(cfg.ego, ds),
         )
         t3 = time.perf_counter()
         mpc, backend = self.structure(ds)

@@ -18,6 +18,7 @@ from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
 from testbench.planners import PLANNERS
+from testbench.profiles import load_profile, shipped_profiles, with_profile
 from testbench.scenario import Scenario
 from vehicle.factory import make_vehicle
 from vehicle.fmu_check import check_fmu
@@ -83,9 +84,14 @@ def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
     return scenario if seed is None else dataclasses.replace(scenario, seed=seed)
 
 
+def _with_profile(scenario: Scenario, profile: str | None) -> Scenario:
+    return scenario if profile is None else with_profile(scenario, load_profile(profile))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario into one run folder."""
-    scenario = _with_seed(scenarios.load(args.scenario), args.seed)
+    scenario = _with_profile(_with_seed(scenarios.load(args.scenario), args.seed),
+                             args.planner_profile)
     out = Path(args.out) if args.out else Path("runs") / scenario.name / args.planner
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
@@ -93,7 +99,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Both planners on each scenario, then the report."""
-    loaded = [scenarios.load(name) for name in args.scenarios]
+    loaded = [_with_profile(scenarios.load(name), args.planner_profile)
+              for name in args.scenarios]
     out = Path(args.out)
     failed = False
     run_dirs = []
@@ -166,6 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="twotrack, twotrack-fmu or a path to an .fmu (default twotrack-fmu)")
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
         p.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
+        p.add_argument("--planner-profile", default=None, metavar="NAME|PATH",
+                       help="planner overrides laid over the scenario's: a shipped profile "
+                            f"({', '.join(shipped_profiles())}) or a TOML file")
 
     def snapshot_option(p: argparse.ArgumentParser) -> None:
         p.add_argument("--snapshot-times", type=float, nargs="+", default=None, metavar="T",
