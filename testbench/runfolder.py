@@ -10,7 +10,9 @@ Files:
 * ``plan_times.csv``: one row per planning cycle, columns :data:`PLAN_TIMES_COLUMNS`
   (measured stage times [s] and the plan status).
 * ``plans.npz``: one snapshot per planning cycle (:class:`PlanSnapshot`), stored as flat
-  arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``.
+  arrays ``c{k}_{field}`` plus the per-cycle scalars ``t``, ``status``, ``ego_s``, ``ego_l``
+  (``path_dl`` / ``path_ddl`` are missing in run folders written before they were added and
+  read back empty).
 
 This module writes and reads them; it knows nothing of how they are produced.
 """
@@ -18,6 +20,7 @@ This module writes and reads them; it knows nothing of how they are produced.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import zipfile
 from dataclasses import dataclass
@@ -25,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 from planner.records import FloatArray, Plan
 
@@ -52,8 +56,9 @@ RUN_STATUSES = ("completed", "collision", "aborted")
 
 _SNAPSHOT_ARRAYS = (
     "grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s", "corridor_lmin",
-    "corridor_lmax", "path_s", "path_l", "obstacles",
+    "corridor_lmax", "path_s", "path_l", "path_dl", "path_ddl", "obstacles",
 )
+_ADDED_ARRAYS = ("path_dl", "path_ddl")  # absent from older plans.npz files
 
 
 class RunFolderError(ValueError):
@@ -66,6 +71,7 @@ class PlanSnapshot:
 
     ``obstacles`` has one row per target: s, l, length, width, vs, vl (Frenet, at cycle start).
     Arrays are empty where the planner produced no such stage (e.g. baseline has no grid).
+    ``path_dl`` and ``path_ddl`` are the refined path's l' and l'' at its stations.
     """
 
     t: float
@@ -82,6 +88,8 @@ class PlanSnapshot:
     corridor_lmax: FloatArray
     path_s: FloatArray
     path_l: FloatArray
+    path_dl: FloatArray
+    path_ddl: FloatArray
     obstacles: FloatArray
 
     @staticmethod
@@ -100,13 +108,20 @@ class PlanSnapshot:
             corridor_s=corr.s if corr is not None else empty,
             corridor_lmin=corr.l_min if corr is not None else empty,
             corridor_lmax=corr.l_max if corr is not None else empty,
-            path_s=plan.path.s, path_l=plan.path.l,
+            path_s=plan.path.s, path_l=plan.path.l, path_dl=plan.path.dl,
+            path_ddl=plan.path.ddl,
             obstacles=np.asarray(obstacles, dtype=float).reshape(-1, 6),
         )
 
 
 def write_plans(path: Path, snapshots: list[PlanSnapshot]) -> None:
-    """Write ``snapshots`` to ``path`` (``plans.npz``), compressed."""
+    """Write ``snapshots`` to ``path`` (``plans.npz``, deflate-compressed members).
+
+    The file is what ``numpy.savez_compressed`` writes (one ``.npy`` member per array, read
+    back with ``numpy.load``), built in memory and written at once: a run has thousands of
+    small arrays, and numpy's per-member header formatting, seeks on the open file and
+    level-6 compression cost more than the data (level 1 compresses these arrays as well).
+    """
     arrays: dict[str, np.ndarray] = {
         "t": np.array([p.t for p in snapshots], dtype=float),
         "status": np.array([p.status for p in snapshots], dtype="U16"),
@@ -116,7 +131,19 @@ def write_plans(path: Path, snapshots: list[PlanSnapshot]) -> None:
     for k, snap in enumerate(snapshots):
         for name in _SNAPSHOT_ARRAYS:
             arrays[f"c{k}_{name}"] = getattr(snap, name)
-    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
+    headers: dict[tuple[str, tuple[int, ...]], bytes] = {}
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for name, value in arrays.items():
+            array = np.ascontiguousarray(value)
+            key = (npy_format.dtype_to_descr(array.dtype), array.shape)
+            if key not in headers:
+                header = io.BytesIO()
+                npy_format.write_array_header_1_0(
+                    header, {"descr": key[0], "fortran_order": False, "shape": key[1]})
+                headers[key] = header.getvalue()
+            zf.writestr(f"{name}.npy", headers[key] + array.tobytes())
+    path.write_bytes(buffer.getvalue())
 
 
 def read_plans(path: Path) -> list[PlanSnapshot]:
@@ -130,12 +157,18 @@ def read_plans(path: Path) -> list[PlanSnapshot]:
                 PlanSnapshot(
                     t=float(data["t"][k]), status=str(data["status"][k]),
                     ego_s=float(data["ego_s"][k]), ego_l=float(data["ego_l"][k]),
-                    **{name: data[f"c{k}_{name}"] for name in _SNAPSHOT_ARRAYS},
+                    **{name: _array(data, f"c{k}_{name}", name in _ADDED_ARRAYS)
+                       for name in _SNAPSHOT_ARRAYS},
                 )
                 for k in range(n)
             ]
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise RunFolderError(f"{path}: unreadable or truncated plans file ({exc})") from exc
+
+
+def _array(data: Any, key: str, optional: bool) -> np.ndarray:
+    """``data[key]``; an empty array for a missing ``optional`` key (KeyError otherwise)."""
+    return data[key] if key in data or not optional else np.zeros(0)
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:
@@ -172,14 +205,25 @@ def read_run_json(run_dir: Path) -> dict[str, Any]:
 
 
 def write_csv(path: Path, columns: tuple[str, ...], rows: dict[str, np.ndarray | list]) -> None:
-    """Write column arrays ``rows`` (all the same length) under the header ``columns``."""
-    n = len(next(iter(rows.values()))) if rows else 0
+    """Write column arrays ``rows`` (all the same length) under the header ``columns``.
+
+    Floats are written as ``repr`` (the shortest text that reads back to the same value),
+    everything else as ``str``.
+    """
+    cells = [_column_text(rows[c]) for c in columns]
+    lengths = {len(c) for c in cells}
+    if len(lengths) > 1:
+        raise ValueError(f"{path}: columns of different lengths {sorted(lengths)}")
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(columns)
-        cols = [rows[c] for c in columns]
-        for i in range(n):
-            writer.writerow([_fmt(c[i]) for c in cols])
+        writer.writerows(zip(*cells, strict=True))
+
+
+def _column_text(values: np.ndarray | list) -> list[str]:
+    if isinstance(values, np.ndarray) and values.dtype.kind == "f":
+        return list(map(float.__repr__, values.tolist()))
+    return [_fmt(v) for v in values]
 
 
 def _fmt(value: object) -> str:
