@@ -205,6 +205,9 @@ class MpcConfig:
     ``reference_window`` (odd, in steps) is the moving average applied to the corridor centre
     before it becomes l_ref (see :mod:`planner.mpc`); 9 steps are about 2.5 s of travel at any
     speed because Δs scales with speed, and 1 restores the paper's pointwise reference.
+    ``scale_weights``: the weights of eq. 24 are read at the step ``weight_step`` (Δs0) and
+    scaled to Δs, w_l'' by (Δs / Δs0)² and w_u by (Δs / Δs0)⁴ (:meth:`stage_weights`), so the
+    refined path does not ring at any step (:mod:`planner.mpc`); False is eq. 24 as written.
     ``solver`` is ``"daqp"`` or ``"osqp"``.
     """
 
@@ -341,8 +344,10 @@ class StitchConfig:
 
     When the ego is within ``lateral_tolerance`` [m] of the previous plan at its ``s`` and its
     heading l' within ``heading_tolerance`` of the plan's, the new plan starts from the
-    previous plan's (l, l', l'') there; otherwise (or with ``enabled`` off) from the measured
-    state. Both planners use this rule, so they are compared with the same replanning.
+    previous plan's (l, l', l'') there; farther off, from that state moved toward the ego
+    until it is within the tolerances (or, with ``snap_to_measured``, from the measured
+    state); without a previous plan (or with ``enabled`` off) from the measured state. Both
+    planners use this rule, so they are compared with the same replanning.
 
     ``road_anchored``: the plan starts at the station of a grid fixed to the road at or
     behind the ego (:func:`planner.stitching.anchored_start`), for both planners; False starts
@@ -353,6 +358,7 @@ class StitchConfig:
     heading_tolerance: float = 0.03
     enabled: bool = True
     road_anchored: bool = True
+    snap_to_measured: bool = False
 
     def __post_init__(self) -> None:
         _require_positive(self, ("lateral_tolerance", "heading_tolerance"))

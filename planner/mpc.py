@@ -6,7 +6,43 @@ with step Δs (eqs. 20-23). Over a horizon of N steps the states are
 
     min 1/2 U' H U + f' U,   H = 2 (Γ' W Γ + R I),   f = 2 Γ' W (Φ x_0 - r)
 
-with ``W = blkdiag(Q, .., Q, P)`` (the x_0 term of eq. 24 is a constant). The rows are
+with ``W = blkdiag(Q, .., Q, P)`` (the x_0 term of eq. 24 is a constant).
+
+Step-consistent weights (the default; ``MpcConfig.scale_weights``). The paper gives the
+weights of eq. 24 (w_l 3, w_l' 1500, w_l'' 200, w_end 15, w_u 20) but not Δs. Sampled at the
+stations as eq. 24 writes them they define a different problem at every step. The
+infinite-horizon LQ of the condensed problem (A, B of eq. 23, Q = diag(w_l, w_l', w_l''),
+R = w_u; :func:`closed_loop_poles`) has these closed-loop poles:
+
+    Δs [m]                      0.5            1              2.5     5       8.5     10
+    eq. 24 as written           0.22 ± 0.20j   -0.04 ± 0.12j  -0.54   -0.74   -0.81   -0.81
+    exact integral of the cost  0.18 ± 0.17j   -0.16          -0.40   -0.42   -0.43   -0.43
+    weights scaled (default)    0.22 ± 0.20j   0.22 ± 0.20j   0.22 ± 0.21j (2.5 .. 10 m)
+    scaled and integrated       0.18 ± 0.17j   0.18 ± 0.17j   0.19 ± 0.18j (2.5 .. 10 m)
+
+(plus the slow pole of l, about exp(-Δs / 22 m), in every row). A negative real pole is an
+input that alternates sign from station to station, and l'' with it: the alternating mode
+leaves l' unchanged at the stations, so the sampled cost charges it only w_l'' l''², and at
+Δs = 8.5 m (110 km/h) one free solve from a 0.5 m offset gives l'' = -0.004, +0.0045,
+-0.0027, ... 1/m. The paper's weights are damped only at steps up to about 0.8 m: their
+smoothing length sqrt(w_l'' / w_l') = 0.37 m is far below our Δs (2.5-10 m, set by the speed
+so that the first solve sees 5.5 s ahead). Integrating the stage cost exactly over each step
+(Van Loan's formula, with its l-u cross term) does not cure it (-0.43).
+
+The default reads the weights as the values at a reference step Δs0 = ``weight_step``
+(0.5 m, where they are well damped and the baseline's station spacing) of a cost on l, l' and
+the per-step increments of l' (l'' Δs0 and l''' Δs0², the quantities eq. 28 bounds), and
+keeps the cost of each increment at any step: w_l''(Δs) = w_l'' (Δs / Δs0)², w_u(Δs) = w_u
+(Δs / Δs0)⁴, w_l, w_l' and w_end unchanged. In the coordinates (l, Δs l', Δs² l'', Δs³ u)
+the triple integrator is the same matrix at every step, and this scaling keeps the relative
+weights of l', l'' and u fixed, so the fast poles are the same at every step (0.22 ± 0.21j)
+and a path turns over the same number of steps whatever the speed; the l pole keeps its
+length scale sqrt(w_l' / w_l) = 22 m. Scaling and integrating together damps no better, at
+the price of a full Q and a cross term, so the default is the scaling alone: the QP keeps
+its structure and its solve time. ``scale_weights = false`` restores eq. 24 exactly as
+written (it rings; the paper profile, ``testbench/profiles/paper.toml``, uses it).
+
+The rows are
 
 * eq. 26: ``|u_i| <= u_max`` (simple bounds);
 * eq. 27: the corridor. The paper's 8-row ``A_sub x_i <= b_sub(i)`` (:func:`a_sub`,
@@ -14,7 +50,9 @@ with ``W = blkdiag(Q, .., Q, P)`` (the x_0 term of eq. 24 is a constant). The ro
   rows 1, 3, 6, 8 (same left-hand side, bound looser by ``w``). The solver gets the
   equivalent two-sided rows ``l_min(f_i) + w/2 <= l_i + d1 l'_i <= l_max(f_i) - w/2`` and
   ``l_min(b_i) + w/2 <= l_i - d2 l'_i <= l_max(b_i) - w/2``;
-* eq. 28: ``|G (x_{i+1} - x_i)| <= Δ_max``.
+* eq. 28: ``|G (x_{i+1} - x_i)| <= Δ_max``;
+* the curvature bound (not the paper's; :class:`planner.config.CurvatureConfig`):
+  ``lower <= l''_i <= upper`` at every step, the bounds given per station.
 
 Everything but the vectors f, lower, upper is precomputed once per (Δs, N, geometry).
 Reference: ``x_ref,i = [(l_min + l_max)/2, 0, 0]`` at each step's station, and the terminal
@@ -42,6 +80,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from planner.config import EgoGeometry, MpcConfig
 from planner.qp import QpBackend
@@ -336,3 +375,17 @@ def receding_horizon(
         s=s, l=states[:, 0].copy(), dl=states[:, 1].copy(), ddl=states[:, 2].copy(), dddl=inputs
     )
     return RecedingResult(path=path, solves=n, iterations=iterations)
+
+
+def closed_loop_poles(config: MpcConfig, ds: float) -> FloatArray:
+    """Closed-loop poles of the infinite-horizon LQ of eq. 24 at step ``ds``: the triple
+    integrator of eq. 23 with the stage weights the MPC uses there
+    (:meth:`MpcConfig.stage_weights`). A negative real pole is a mode that alternates sign
+    from step to step (the module docstring)."""
+    A, B = system_matrices(ds)
+    w_l, w_dl, w_ddl, w_u = config.stage_weights(ds)
+    Q = np.diag([w_l, w_dl, w_ddl])
+    R = np.array([[w_u]])
+    P = scipy.linalg.solve_discrete_are(A, B[:, None], Q, R)
+    K = np.linalg.solve(R + B[None, :] @ P @ B[:, None], B[None, :] @ P @ A)
+    return np.linalg.eigvals(A - B[:, None] @ K)

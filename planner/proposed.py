@@ -77,7 +77,7 @@ def previous_step(previous: Plan | None) -> float | None:
 def continued_corridor(previous: Plan | None, origin: StartState) -> Corridor | None:
     """The previous plan's corridor when this plan is stitched to that plan (a fresh plan
     the ego follows): the new corridor continues its shaped bounds."""
-    if previous is None or not origin.stitched or previous.status is not PlanStatus.OK:
+    if previous is None or previous.status is not PlanStatus.OK:
         return None
     return previous.corridor
 

@@ -8,8 +8,15 @@ plan's start, so consecutive plans jitter. The rule used instead:
   ``StitchConfig.lateral_tolerance`` and l' within ``heading_tolerance``), the new plan starts
   from the previous plan's state (l, l', l'') at that ``s``: the plans join without a jump and
   the driver keeps correcting the small deviation it already had;
-* otherwise (first cycle, a fallback the ego did not follow, a deviation larger than the
-  tolerance) it starts from the measured state.
+* if the ego is farther off, the new plan starts from the previous plan's state moved toward
+  the measured state by just what exceeds the tolerance (``pulled``): the start stays within
+  the tolerance of the ego, and it moves continuously as the deviation grows past the
+  tolerance, where snapping to the measured state (``StitchConfig.snap_to_measured``, the
+  rule Apollo and this planner used before) moves the plan by the whole tolerance in one
+  cycle, in the middle of a manoeuvre the driver cuts short (pure pursuit on a lane
+  change's curve runs 0.3 m inside it);
+* without a previous plan covering the ego's ``s`` (first cycle) it starts from the measured
+  state.
 
 The previous plan's state between its stations is exact: the MPC path is a triple integrator
 with constant l''' on each step (eq. 23 with the partial step σ).
@@ -45,6 +52,7 @@ class StartState:
     x: FloatArray
     stitched: bool
     s: float
+    pulled: bool = False
 
 
 def path_state(path: RefinedPath, s: float) -> FloatArray | None:
@@ -64,13 +72,17 @@ def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig
     if previous is None or not config.enabled:
         return StartState(measured, stitched=False, s=ego.s)
     planned = path_state(previous.path, ego.s)
-    if (
-        planned is None
-        or abs(planned[0] - ego.l) > config.lateral_tolerance
-        or abs(planned[1] - ego.dl) > config.heading_tolerance
-    ):
+    if planned is None:
         return StartState(measured, stitched=False, s=ego.s)
-    return StartState(planned, stitched=True, s=ego.s)
+    tolerance = np.array([config.lateral_tolerance, config.heading_tolerance])
+    offset = planned[:2] - measured[:2]
+    if np.all(np.abs(offset) <= tolerance):
+        return StartState(planned, stitched=True, s=ego.s)
+    if config.snap_to_measured:
+        return StartState(measured, stitched=False, s=ego.s)
+    pulled = planned.copy()
+    pulled[:2] = measured[:2] + np.clip(offset, -tolerance, tolerance)
+    return StartState(pulled, stitched=True, s=ego.s, pulled=True)
 
 
 def grid_station(s: float, ds: float) -> float:
@@ -87,7 +99,7 @@ def anchored_start(
     if not config.road_anchored:
         return at_ego
     s0 = grid_station(ego.s, ds)
-    if at_ego.stitched:
+    if at_ego.stitched and not at_ego.pulled:
         assert previous is not None
         planned = path_state(previous.path, s0)
         if planned is not None:

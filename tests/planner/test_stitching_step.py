@@ -69,12 +69,19 @@ def test_stitching_rule_uses_previous_plan_only_when_close():
     got = start_state(near, prev, cfg)
     assert got.stitched
     np.testing.assert_allclose(got.x, planned)
+    # 0.31 m off: the plan's state pulled toward the ego until it is 0.3 m from it
     far = EgoFrenetState(s=4.0, l=planned[0] + 0.31, dl=planned[1], ddl=0.5, speed=20.0)
     got = start_state(far, prev, cfg)
+    assert got.stitched and got.pulled
+    np.testing.assert_allclose(got.x, [planned[0] + 0.01, planned[1], planned[2]])
+    turned = EgoFrenetState(s=4.0, l=planned[0], dl=planned[1] + 0.031, ddl=0.0, speed=20.0)
+    np.testing.assert_allclose(start_state(turned, prev, cfg).x,
+                               [planned[0], planned[1] + 0.001, planned[2]])
+    # the snapping rule: from the measured state
+    snap = StitchConfig(lateral_tolerance=0.3, heading_tolerance=0.03, snap_to_measured=True)
+    got = start_state(far, prev, snap)
     assert not got.stitched
     np.testing.assert_allclose(got.x, [far.l, far.dl, far.ddl])
-    turned = EgoFrenetState(s=4.0, l=planned[0], dl=planned[1] + 0.031, ddl=0.0, speed=20.0)
-    assert not start_state(turned, prev, cfg).stitched
     assert not start_state(near, None, cfg).stitched
 
 

@@ -167,16 +167,21 @@ def test_stitching_starts_from_the_previous_plan_when_the_ego_is_close_to_it():
     moved = ObstacleTrack(
         "tg", target.s + TARGET_SPEED * s / EGO_SPEED, 0.0, 4.9, 1.9, TARGET_SPEED
     )
-    # within 0.3 m and 0.03 in l' of the plan: stitched; 0.4 m off: from the measured state
-    for offset, stitched in ((0.2, True), (0.4, False)):
+    # within 0.3 m and 0.03 in l' of the plan: stitched; 0.4 m off: the plan's state pulled
+    # to 0.3 m from the ego; with snap_to_measured: from the measured state
+    snap = BaselineConfig(stitching=StitchConfig(snap_to_measured=True))
+    for offset, config, expected_l in ((0.2, BaselineConfig(), on_path[0]),
+                                       (0.4, BaselineConfig(), on_path[0] + 0.1),
+                                       (0.4, snap, None)):
         ego = EgoFrenetState(
             s=s, l=on_path[0] + offset, dl=on_path[1], ddl=0.0, speed=EGO_SPEED
         )
-        plan = BaselinePlanner().plan(
+        plan = BaselinePlanner(config).plan(
             PlanningInput(ego=ego, obstacles=(moved,), lanes=lanes, previous=first)
         )
         start = (plan.path.l[0], plan.path.dl[0], plan.path.ddl[0])
-        expected = on_path if stitched else (ego.l, ego.dl, 0.0)
+        stitched = expected_l is not None
+        expected = (expected_l, on_path[1], on_path[2]) if stitched else (ego.l, ego.dl, 0.0)
         np.testing.assert_allclose(start, expected, atol=1e-9)
         assert ("previous plan" in plan.message) == stitched
 
