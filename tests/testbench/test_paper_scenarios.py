@@ -50,7 +50,9 @@ def test_scenario3_cut_in_forces_a_replan(paper_run):
     ids = [t.id for t in sc.targets]
     tg4_l = result.target_log[:, ids.index("TG4"), TL]
     t = result.log["t"]
-    cut_start = t[np.argmax(tg4_l > 0.01)]  # TG4 begins to leave the right lane
+    # TG4 begins to move sideways (the planners predict a lane change from 0.05 m/s on,
+    # before it is 1 cm out of its lane)
+    cut_start = t[np.argmax(np.abs(tg4_l - tg4_l[0]) > 1e-9)]
     assert 0.0 < cut_start < sc.duration
     ends = {snap.t: float(snap.path_l[-1]) for snap in result.snapshots}
     before = [ends[k] for k in ends if cut_start - 1.0 < k < cut_start]
