@@ -27,6 +27,7 @@ class PlanStatus(StrEnum):
     OK = "ok"  # a fresh plan inside a feasible corridor
     FALLBACK = "fallback"  # QP infeasible / failed: previous plan shifted, or keep lane
     BLOCKED = "blocked"  # no collision-free rough path: keep lane and request a stop
+    ERROR = "error"  # the planner raised or its plan was unusable: the guard's fallback
 
 
 class PlannerInputError(ValueError):
@@ -68,8 +69,8 @@ class EgoFrenetState:
 class ObstacleTrack:
     """A target vehicle as the planner sees it: box centre, size and Frenet velocity.
 
-    The planners predict it with :func:`planner.obstacles.predicted_centres` (constant ``vs``;
-    ``vl`` until the centre of the lane it moves toward). ``length`` and ``width`` are the real
+    The planners predict it with :class:`planner.obstacles.Prediction` (constant ``vs``;
+    ``vl`` toward the centre of the lane it moves to). ``length`` and ``width`` are the real
     footprint; the planner adds its own inflation (half ego width plus margin).
     """
 

@@ -46,7 +46,7 @@ from testbench.bench_planner import (
 from testbench.bench_startup import measure_startup
 from testbench.cosim import CoSimulation, SimResult
 from testbench.driver import CONTROLLERS
-from testbench.planners import PLANNERS
+from testbench.planners import SHIPPED
 from testbench.run import make_planner
 from vehicle.factory import make_vehicle
 from vehicle.throughput import steps_per_second
@@ -200,7 +200,7 @@ def check_targets(results: dict[str, Any]) -> dict[str, dict[str, Any]]:
 def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
     """All measurements as the JSON object described in the module docstring."""
     progress("bench: planners (interleaved, same inputs)")
-    planners = {kind: entry.make(entry.default_config()) for kind, entry in PLANNERS.items()}
+    planners = {kind: entry.make(entry.default_config()) for kind, entry in SHIPPED.items()}
     timing: dict[str, Any] = measure_planners(
         planners, scenario1_situations(SITUATIONS, seed=0), REPEATS
     )
@@ -240,7 +240,7 @@ def format_table(results: dict[str, Any]) -> str:
     """A readable table of :func:`run_bench`'s results."""
     timing = results["planner"]
     lines = ["planner      cycle median   cycle p95   search     corridor   mpc"]
-    for kind in PLANNERS:
+    for kind in SHIPPED:
         r = timing[kind]
         lines.append(
             f"{kind:12s} {r['cycle_median_s'] * 1e3:9.3f} ms {r['cycle_p95_s'] * 1e3:8.3f} ms"

@@ -16,7 +16,7 @@ from types import MappingProxyType
 from typing import Any
 
 from testbench.overrides import OverrideError, apply_overrides
-from testbench.planners import PLANNERS
+from testbench.planners import UnknownPlannerError, default_config
 from testbench.scenario import Scenario, ScenarioError
 
 
@@ -50,13 +50,12 @@ def load_profile(name_or_path: str) -> dict[str, dict[str, Any]]:
     if not isinstance(planner, dict):
         raise ScenarioError(str(path), "planner", "expected a table")
     for kind, table in planner.items():
-        if kind not in PLANNERS:
-            raise ScenarioError(str(path), f"planner.{kind}",
-                                f"unknown planner; expected one of {', '.join(PLANNERS)}")
         if not isinstance(table, dict):
             raise ScenarioError(str(path), f"planner.{kind}", "expected a table")
         try:
-            apply_overrides(PLANNERS[kind].default_config(), table)
+            apply_overrides(default_config(kind), table)
+        except UnknownPlannerError as exc:
+            raise ScenarioError(str(path), f"planner.{kind}", str(exc)) from None
         except OverrideError as exc:
             raise ScenarioError(str(path), f"planner.{kind}.{exc.key}", exc.expectation) from None
     return planner

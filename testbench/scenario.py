@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 
 from testbench.controller_config import ControllerConfig
+from testbench.goal import Goal
 from testbench.overrides import OverrideError, apply_overrides
-from testbench.road import Road, Segment
-from testbench.traffic import LaneChange, SpeedProfile, TargetSpec, Trigger
+from testbench.road import Lane, Road, Segment
+from testbench.traffic import LaneChange, ReplaySpec, SpeedProfile, TargetSpec, Trigger
 from vehicle.params import BMW5, TUNABLE, with_tunables
 
 KMH = 1.0 / 3.6
@@ -49,12 +50,15 @@ class Rates:
 
 @dataclass(frozen=True)
 class EgoSpec:
-    """The ego's start lane and station, set speed and start speed [m/s]."""
+    """The ego's start lane and station, set speed and start speed [m/s]; it starts
+    ``l_offset`` [m] left of the lane centre, heading ``heading`` [rad] left of the road."""
 
     lane: int
     s0: float
     set_speed: float
     start_speed: float
+    l_offset: float = 0.0
+    heading: float = 0.0
 
 
 VEHICLE_KINDS = ("twotrack", "twotrack-fmu")
@@ -85,7 +89,12 @@ class VehicleSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A parsed, validated scenario."""
+    """A parsed, validated scenario (from a TOML file or a CommonRoad file alike).
+
+    ``origin`` is the reference line's start pose (x, y, heading), ``lane_list`` the lanes when
+    they are not ``n_lanes`` lanes of ``lane_width`` all along (a recorded road), ``goal`` the
+    region whose reaching ends the run early.
+    """
 
     name: str
     path: Path
@@ -97,16 +106,19 @@ class Scenario:
     n_lanes: int
     lane_width: float
     ego: EgoSpec
-    targets: tuple[TargetSpec, ...]
+    targets: tuple[TargetSpec | ReplaySpec, ...]
     controller: ControllerConfig
     planner_overrides: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({})
     )
     vehicle: VehicleSpec = field(default_factory=VehicleSpec)
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    lane_list: tuple[Lane, ...] | None = None
+    goal: Goal | None = None
 
     def road(self) -> Road:
         """The scenario's road."""
-        return Road(self.segments, self.n_lanes, self.lane_width)
+        return Road(self.segments, self.n_lanes, self.lane_width, self.origin, self.lane_list)
 
     def planner_config(self, kind: str, default: Any) -> Any:
         """``default`` (a planner config) with this scenario's ``[planner.<kind>]`` applied."""
@@ -138,13 +150,18 @@ def resolve_path(name_or_path: str) -> Path:
     if path.suffix != ".toml" or not path.is_file():
         raise ScenarioError(
             name_or_path, "scenario",
-            f"not a file; expected a shipped name ({', '.join(ships)}) or a path to a .toml file",
+            f"not a file; expected a shipped name ({', '.join(ships)}) or a path to a .toml or "
+            "CommonRoad .xml file",
         )
     return path
 
 
 def load(name_or_path: str) -> Scenario:
-    """Load and validate a scenario by shipped name or path."""
+    """Load and validate a scenario by shipped name or path (TOML, or CommonRoad ``.xml``)."""
+    if name_or_path.endswith(".xml"):
+        from testbench.commonroad import read_scenario  # commonroad-io only when needed
+
+        return read_scenario(Path(name_or_path))
     path = resolve_path(name_or_path)
     try:
         data = tomllib.loads(path.read_text())
@@ -280,7 +297,7 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
                             ControllerConfig())
     planner_raw = top.table("planner")
     planner_overrides = {}
-    for kind in ("proposed", "baseline"):
+    for kind in sorted(planner_raw.data):  # any planner name; checked against the registry below
         sub = planner_raw.raw(kind, False)
         if sub is not None:
             if not isinstance(sub, dict):
@@ -472,10 +489,14 @@ def _check_start_overlap(sc: Scenario) -> None:
 
 def _check_planner_overrides(sc: Scenario) -> None:
     """Apply the planner overrides to the default configs now, so bad keys fail at load."""
-    from testbench.planners import PLANNERS  # the planner registry (lazy: heavy imports)
+    from testbench.planners import UnknownPlannerError, default_config  # lazy: heavy imports
 
     for kind in sc.planner_overrides:
-        sc.planner_config(kind, PLANNERS[kind].default_config())
+        try:
+            config = default_config(kind)
+        except UnknownPlannerError as exc:
+            raise ScenarioError(str(sc.path), f"planner.{kind}", str(exc)) from None
+        sc.planner_config(kind, config)
 
 
 TomlTable = _Table

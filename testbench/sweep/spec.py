@@ -15,7 +15,7 @@ from typing import Any
 
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
-from testbench.planners import PLANNERS
+from testbench.planners import registered
 from testbench.scenario import VEHICLE_KINDS, ScenarioError, TomlTable
 from testbench.sweep.criteria import KINDS, Criterion
 from testbench.sweep.distributions import (
@@ -103,7 +103,7 @@ def parse_sweep(data: dict[str, Any], path: Path) -> SweepSpec:
     description = top.string("description", "")
     bases = _bases(top, path.parent)
     seed = top.integer("seed", 0, lambda v: v >= 0, "an integer >= 0")
-    planners = _names(top, "planners", tuple(PLANNERS), ("proposed",))
+    planners = _names(top, "planners", tuple(registered()), ("proposed",))  # any registered
     controllers = _names(top, "controllers", tuple(CONTROLLERS), ("stanley",))
     vehicles = _vehicles(top, path.parent)
     parameters = _parameters(top, bases, vehicles)

@@ -23,7 +23,7 @@ from planner.records import (
 from planner.stitching import grid_station
 from testbench.bench_planner import scenario1_situations
 from testbench.overrides import apply_overrides
-from testbench.planners import PLANNERS
+from testbench.planners import PROPOSED
 from testbench.profiles import load_profile
 
 STEPS = np.arange(2.5, 10.0 + 1e-9, 0.25)  # every quantised Δs the planner uses
@@ -155,7 +155,7 @@ def test_paper_profile_corridor_is_feasible_on_every_bench_situation():
     # failed") because a station did not hold the lanes the rough path is in where the MPC
     # rows that use that station reach
     profile = load_profile("paper")["proposed"]
-    cfg = apply_overrides(PLANNERS["proposed"].default_config(), profile)
+    cfg = apply_overrides(PROPOSED.default_config(), profile)
     assert cfg.corridor.window(V) == 0.0 and not cfg.mpc.scale_weights
     planner = ProposedPlanner(cfg)
     plans = [planner.plan(inp) for inp in scenario1_situations(40)]

@@ -8,7 +8,7 @@ from planner.records import PlanStatus
 from testbench.bench import TARGETS, check_targets
 from testbench.bench_planner import measure_target_scaling, scenario1_situations, with_traffic
 from testbench.bench_startup import STAGES, median_startup, startup_once
-from testbench.planners import PLANNERS
+from testbench.planners import SHIPPED
 
 
 def test_added_traffic_stays_out_of_the_near_field_and_apart():
@@ -29,7 +29,7 @@ def test_added_traffic_stays_out_of_the_near_field_and_apart():
 
 
 def test_many_targets_are_timed_beside_one_at_the_same_decision():
-    planners = {kind: entry.make(entry.default_config()) for kind, entry in PLANNERS.items()}
+    planners = {kind: entry.make(entry.default_config()) for kind, entry in SHIPPED.items()}
     one = scenario1_situations(2, seed=1)
     many = with_traffic(one, 50, seed=1)
     result = measure_target_scaling(planners, one, many, 2)
