@@ -65,16 +65,14 @@ def obstacle_rows(obstacles: tuple[ObstacleTrack, ...]) -> FloatArray:
     ).reshape(-1, 6)
 
 
-def destination_l(l: FloatArray, vl: FloatArray, lanes: LaneLayout) -> FloatArray:
-    """The first lane centre beyond each ``l`` in the direction of ``vl``; ``l`` itself when
+def destination_l(l: float, vl: float, lanes: LaneLayout) -> float:
+    """The first lane centre beyond ``l`` in the direction of ``vl``; ``l`` itself when
     ``vl`` = 0 or no lane centre lies that way."""
-    centres = np.asarray(lanes.lane_centers, dtype=float)
-    l = np.asarray(l, dtype=float)
-    vl = np.asarray(vl, dtype=float)
-    left = np.where(centres[None, :] > l[:, None], centres[None, :], np.inf).min(axis=1)
-    right = np.where(centres[None, :] < l[:, None], centres[None, :], -np.inf).max(axis=1)
-    goal = np.where(vl > 0.0, left, np.where(vl < 0.0, right, l))
-    return np.where(np.isfinite(goal), goal, l)
+    if vl > 0.0:
+        return min((c for c in lanes.lane_centers if c > l), default=l)
+    if vl < 0.0:
+        return max((c for c in lanes.lane_centers if c < l), default=l)
+    return l
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,12 +94,15 @@ class Prediction:
         tracks: tuple[ObstacleTrack, ...], lanes: LaneLayout, config: PredictionConfig
     ) -> Prediction:
         """The prediction of ``tracks`` on ``lanes``."""
-        rows = obstacle_rows(tracks)
-        l, vl = rows[:, 1], rows[:, 5]
-        changing = np.abs(vl) >= config.lane_change_speed
-        goal = np.where(changing, destination_l(l, vl, lanes), l)
-        speed = np.maximum(np.abs(vl), np.abs(goal - l) / config.lane_change_time)
-        return Prediction(tracks, rows, goal, np.where(goal != l, speed, 0.0))
+        goal, speed = [], []
+        for track in tracks:  # a handful of targets: plain floats
+            end = track.l
+            if abs(track.vl) >= config.lane_change_speed:
+                end = destination_l(track.l, track.vl, lanes)
+            goal.append(end)
+            move = abs(end - track.l)
+            speed.append(max(abs(track.vl), move / config.lane_change_time) if move else 0.0)
+        return Prediction(tracks, obstacle_rows(tracks), np.array(goal), np.array(speed))
 
     def centres(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Centres (s, l) of every target at times ``t`` [s]: (n_targets, n_times) each."""

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.config import StitchConfig
-from planner.mpc import system_matrices
 from planner.records import EgoFrenetState, FloatArray, Plan, RefinedPath
 
 _GRID_TOLERANCE = 1e-9  # [-] an ego this close (relative to Δs) to a grid station is on it
@@ -55,15 +54,25 @@ class StartState:
     pulled: bool = False
 
 
+def advanced(x: tuple[float, float, float], u: float, sigma: float) -> FloatArray:
+    """The state ``x`` = (l, l', l'') carried ``sigma`` metres along s at constant l''' ``u``
+    (eq. 23 with the step σ; negative σ goes back)."""
+    l, dl, ddl = x
+    return np.array([
+        l + sigma * (dl + sigma * (0.5 * ddl + sigma * u / 6.0)),
+        dl + sigma * (ddl + 0.5 * sigma * u),
+        ddl + sigma * u,
+    ])
+
+
 def path_state(path: RefinedPath, s: float) -> FloatArray | None:
     """``(l, l', l'')`` of ``path`` at station ``s`` (eq. 23 over the partial step from the
     station before ``s``), or None when ``s`` lies outside the path."""
     if path.s.size < 2 or not path.s[0] <= s <= path.s[-1]:
         return None
     k = min(int(np.searchsorted(path.s, s, side="right")) - 1, path.s.size - 2)
-    A, B = system_matrices(s - float(path.s[k]))
-    x = np.array([path.l[k], path.dl[k], path.ddl[k]])
-    return A @ x + B * float(path.dddl[k])
+    x = (float(path.l[k]), float(path.dl[k]), float(path.ddl[k]))
+    return advanced(x, float(path.dddl[k]), s - float(path.s[k]))
 
 
 def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig) -> StartState:
@@ -74,14 +83,15 @@ def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig
     planned = path_state(previous.path, ego.s)
     if planned is None:
         return StartState(measured, stitched=False, s=ego.s)
-    tolerance = np.array([config.lateral_tolerance, config.heading_tolerance])
-    offset = planned[:2] - measured[:2]
-    if np.all(np.abs(offset) <= tolerance):
+    # plain floats: this runs every cycle of both planners
+    tol_l, tol_dl = config.lateral_tolerance, config.heading_tolerance
+    off_l, off_dl = float(planned[0]) - ego.l, float(planned[1]) - ego.dl
+    if abs(off_l) <= tol_l and abs(off_dl) <= tol_dl:
         return StartState(planned, stitched=True, s=ego.s)
     if config.snap_to_measured:
         return StartState(measured, stitched=False, s=ego.s)
-    pulled = planned.copy()
-    pulled[:2] = measured[:2] + np.clip(offset, -tolerance, tolerance)
+    pulled = np.array([ego.l + min(max(off_l, -tol_l), tol_l),
+                       ego.dl + min(max(off_dl, -tol_dl), tol_dl), planned[2]])
     return StartState(pulled, stitched=True, s=ego.s, pulled=True)
 
 
@@ -104,5 +114,6 @@ def anchored_start(
         planned = path_state(previous.path, s0)
         if planned is not None:
             return StartState(planned, stitched=True, s=s0)
-    back, _ = system_matrices(s0 - ego.s)  # a step of -σ along the path with l''' = 0
-    return StartState(back @ at_ego.x, stitched=at_ego.stitched, s=s0)
+    x = (float(at_ego.x[0]), float(at_ego.x[1]), float(at_ego.x[2]))
+    back = advanced(x, 0.0, s0 - ego.s)  # a step of -σ along the path with l''' = 0
+    return StartState(back, stitched=at_ego.stitched, s=s0)

@@ -15,9 +15,10 @@ def _track(l, vl, vs=20.0, s=100.0):
 
 
 def test_destination_is_the_next_lane_centre_in_the_direction_of_motion():
-    l = np.array([1.0, 3.5, 7.0, 3.2, 3.4999])
-    vl = np.array([1.0, -0.5, 0.3, 0.0, 0.01])
-    np.testing.assert_allclose(destination_l(l, vl, LANES), [3.5, 0.0, 7.0, 3.2, 3.5])
+    cases = [(1.0, 1.0, 3.5), (3.5, -0.5, 0.0), (7.0, 0.3, 7.0), (3.2, 0.0, 3.2),
+             (3.4999, 0.01, 3.5), (-0.5, -0.2, -0.5)]
+    for l, vl, goal in cases:
+        assert destination_l(l, vl, LANES) == goal
 
 
 def test_a_target_changing_lanes_is_predicted_into_its_destination_lane():
