@@ -90,6 +90,11 @@ class ObstacleTrack:
                 f"got {self.length} x {self.width}"
             )
 
+    def at(self, t: float | FloatArray) -> tuple[float | FloatArray, float | FloatArray]:
+        """Centre (s, l) after ``t`` seconds at constant velocity (for plug-in planners; the
+        shipped planners predict with :class:`planner.obstacles.Prediction`)."""
+        return self.s + self.vs * t, self.l + self.vl * t
+
 
 @dataclass(frozen=True)
 class LaneLayout:
