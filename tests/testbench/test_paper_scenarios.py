@@ -14,7 +14,11 @@ import pytest
 from paper_runs import COMBINATIONS
 
 from testbench import metrics as run_metrics
-from testbench.cosim import TARGET_LOG_FIELDS
+from testbench import scenario as scenarios
+from testbench.cosim import TARGET_LOG_FIELDS, CoSimulation
+from testbench.profiles import load_profile, with_profile
+from testbench.run import make_planner
+from vehicle.factory import make_vehicle
 
 TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
 
@@ -60,3 +64,48 @@ def test_scenario3_cut_in_forces_a_replan(paper_run):
     assert before and after
     assert max(before) < 1.5 * sc.lane_width  # heading back to the middle lane after TG3
     assert min(after) > 1.5 * sc.lane_width  # replanned: stays left to pass TG4 as well
+
+
+PAPER_DRIVERS = [(name, controller) for name in ("scenario1", "scenario2", "scenario3")
+                 for controller in ("stanley", "pure-pursuit")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "controller"), PAPER_DRIVERS)
+def test_proposed_paths_are_smooth_and_consistent(paper_run, name, controller):
+    """The refined path measured as a path (issue 9's acceptance), against the baseline in
+    the same scenario with the same driver (the runs the other tests share)."""
+    metrics = {}
+    for kind in ("proposed", "baseline"):
+        sc, result, geometry = paper_run(name, kind, controller, "twotrack-fmu")
+        metrics[kind] = run_metrics.compute(result, sc.road(), geometry)
+    proposed, baseline = metrics["proposed"], metrics["baseline"]
+    assert proposed["path_ddl_sign_changes_per_100m_p95"] <= 3.0
+    assert proposed["path_implied_jerk_p95"] <= baseline["path_implied_jerk_p95"]
+    for m in (proposed, baseline):
+        assert m["plan_to_plan_30m_m_p95"] <= 0.05
+    assert proposed["blocked_cycles"] == 0
+    assert proposed["fallback_cycles"] == 0
+    if name == "scenario1" and controller == "stanley":
+        peak = max(abs(proposed["steering_angle_max"]), abs(proposed["steering_angle_min"]))
+        assert peak <= 0.2  # [rad] steering-wheel angle (main: 0.73)
+    if name == "scenario3":  # TG4's cut-in is handled without braking hard
+        _, result, _ = paper_run(name, "proposed", controller, "twotrack-fmu")
+        assert result.log["ax"].min() > -3.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["scenario1", "scenario2", "scenario3"])
+def test_paper_profile_completes_without_collision(name):
+    """The paper's formulation as written (``--planner-profile paper``) runs through every
+    paper scenario: it falls back and drives far less smoothly, but it completes."""
+    sc = with_profile(scenarios.load(name), load_profile("paper"))
+    vehicle = make_vehicle("twotrack-fmu")
+    planner, config = make_planner("proposed", sc, vehicle.geometry)
+    assert not config.mpc.scale_weights and config.corridor.window(30.0) == 0.0
+    try:
+        result = CoSimulation(sc, planner, vehicle, "pure-pursuit").run()
+    finally:
+        vehicle.close()
+    assert result.status == "completed", result.message
+    assert result.collisions == 0 and result.min_gap > 1.0
