@@ -345,7 +345,6 @@ def receding_horizon(
     if ddl_bounds is None:
         ddl_bounds = (np.full(corridor.s.size, -np.inf), np.full(corridor.s.size, np.inf))
     bounds = horizon_bounds(mpc, corridor, ddl_bounds)
-
     f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
     states = np.empty((n + 1, 3))
     inputs = np.zeros(n + 1)

@@ -10,24 +10,18 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import replace
-from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 from testbench.overrides import OverrideError, apply_overrides
 from testbench.planners import UnknownPlannerError, default_config
-from testbench.scenario import Scenario, ScenarioError
+from testbench.scenario import Scenario, ScenarioError, packaged_tomls
 
 
 def shipped_profiles() -> dict[str, Path]:
     """Names and files of the profiles shipped with the package."""
-    folder = resources.files("testbench") / "profiles"
-    return {
-        Path(str(p)).stem: Path(str(p))
-        for p in sorted(folder.iterdir(), key=lambda p: p.name)
-        if p.name.endswith(".toml")
-    }
+    return packaged_tomls("profiles")
 
 
 def load_profile(name_or_path: str) -> dict[str, dict[str, Any]]:

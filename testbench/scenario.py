@@ -131,14 +131,20 @@ class Scenario:
 
 # --- shipped scenarios -----------------------------------------------------------------------
 
-def shipped() -> dict[str, Path]:
-    """Names and file paths of the scenarios shipped with the package."""
-    folder = resources.files("testbench") / "scenarios"
+def packaged_tomls(folder: str) -> dict[str, Path]:
+    """Names and paths of the TOML files in ``folder`` of the package (``scenarios``,
+    ``profiles``)."""
+    found = resources.files("testbench") / folder
     return {
         Path(str(p)).stem: Path(str(p))
-        for p in sorted(folder.iterdir(), key=lambda p: p.name)
+        for p in sorted(found.iterdir(), key=lambda p: p.name)
         if p.name.endswith(".toml")
     }
+
+
+def shipped() -> dict[str, Path]:
+    """Names and file paths of the scenarios shipped with the package."""
+    return packaged_tomls("scenarios")
 
 
 def resolve_path(name_or_path: str) -> Path:
