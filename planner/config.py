@@ -72,6 +72,24 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class PredictionConfig:
+    """Target prediction, the same for both planners (:mod:`planner.obstacles`).
+
+    A target whose lateral speed reaches ``lane_change_speed`` [m/s] is taken to be changing
+    lanes: it is predicted into the centre of the lane it moves toward, at its current lateral
+    speed but at least fast enough to get there within ``lane_change_time`` [s] (a 3.5 m
+    lane change in 4 s, the middle of the 3-6 s that highway lane changes take). 0.05 m/s is
+    reached 0.3 s into a 5 s quintic lane change of 3.5 m.
+    """
+
+    lane_change_speed: float = 0.05
+    lane_change_time: float = 4.0
+
+    def __post_init__(self) -> None:
+        _require_positive(self, ("lane_change_speed", "lane_change_time"))
+
+
+@dataclass(frozen=True)
 class GridConfig:
     """Frenet grid of eq. (1): fine resolution ``ds`` x ``dl`` when a target is in range.
 
@@ -146,10 +164,17 @@ class CorridorConfig:
     sets how fast the corridor bounds may move along s (``lane_width / window`` and
     ``2 * lane_width / window`` metres per metre), starting from the ego's footprint
     (:mod:`planner.corridor`).
+
+    ``cut_release`` [m]: how far past the stations where a target cuts the constraint rows
+    the reference still keeps the cut before it tapers off (:mod:`planner.corridor`). The
+    MPC path rounds the reference's corners over about ``sqrt(w_l' / w_l)`` = 22 m with the
+    paper's weights, so with less than that the path runs into the rows the target cuts and
+    is pushed back whenever the cut's last station comes or goes.
     """
 
     lane_change_time: float = 4.5
     min_window: float = 30.0
+    cut_release: float = 25.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -180,6 +205,9 @@ class MpcConfig:
     ``reference_window`` (odd, in steps) is the moving average applied to the corridor centre
     before it becomes l_ref (see :mod:`planner.mpc`); 9 steps are about 2.5 s of travel at any
     speed because Δs scales with speed, and 1 restores the paper's pointwise reference.
+    ``scale_weights``: the weights of eq. 24 are read at the step ``weight_step`` (Δs0) and
+    scaled to Δs, w_l'' by (Δs / Δs0)² and w_u by (Δs / Δs0)⁴ (:meth:`stage_weights`), so the
+    refined path does not ring at any step (:mod:`planner.mpc`); False is eq. 24 as written.
     ``solver`` is ``"daqp"`` or ``"osqp"``.
     """
 
@@ -197,6 +225,8 @@ class MpcConfig:
     w_ddl: float = 200.0
     w_end: float = 15.0
     w_u: float = 20.0
+    scale_weights: bool = True
+    weight_step: float = 0.5
     solver: str = "daqp"
     osqp_eps: float = 1e-9
 
@@ -217,6 +247,7 @@ class MpcConfig:
                 "w_ddl",
                 "w_end",
                 "w_u",
+                "weight_step",
                 "osqp_eps",
             ),
         )
@@ -234,6 +265,13 @@ class MpcConfig:
                 "expected ds_min <= ds_max"
             )
 
+    def stage_weights(self, ds: float) -> tuple[float, float, float, float]:
+        """(w_l, w_l', w_l'', w_u) of eq. 24 at step ``ds`` (see :mod:`planner.mpc`)."""
+        if not self.scale_weights:
+            return self.w_l, self.w_dl, self.w_ddl, self.w_u
+        r = ds / self.weight_step
+        return self.w_l, self.w_dl, self.w_ddl * r**2, self.w_u * r**4
+
     def step(self, speed: float, previous: float | None = None) -> float:
         """The MPC step Δs [m] at ego speed ``speed`` [m/s] (see the class docstring).
 
@@ -247,6 +285,43 @@ class MpcConfig:
             return previous
         quantised = self.ds_quantum * round(raw / self.ds_quantum)
         return float(min(max(quantised, self.ds_min), self.ds_max))
+
+
+@dataclass(frozen=True)
+class CurvatureConfig:
+    """Bound on the refined path's curvature (not in the paper; ``enabled = false`` drops it).
+
+    The path's curvature is, to first order in l' and in ``kappa_ref * l`` (both a few per
+    cent on a highway), ``l'' + kappa_ref``; every MPC station keeps it within
+    ``±`` :meth:`limit` at the ego's speed v: the smaller of the comfort limit
+    ``lateral_acceleration / v²`` and the steering limit ``tan(max_road_wheel_angle) /
+    wheelbase``. 2 m/s² is a comfortable highway lane change (the paper's proposed planner
+    peaks at 1.0-3.5 m/s²); the steering limit is the baseline's (Apollo's 8.2 rad steering-wheel
+    angle over the BMW's ratio 13, wheelbase 2.975 m). When no path within the comfort limit
+    avoids the targets (a car cutting in close ahead), the planner solves again within the
+    steering limit alone before it falls back; the fallback paths keep the comfort limit
+    (:func:`planner.fallback.blend_length`).
+    """
+
+    lateral_acceleration: float = 2.0
+    max_road_wheel_angle: float = 0.631
+    wheelbase: float = 2.975
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        _require_positive(self, ("lateral_acceleration", "max_road_wheel_angle", "wheelbase"))
+
+    def steering_limit(self) -> float:
+        """Largest |l'' + kappa_ref| [1/m] the steering allows (inf when disabled)."""
+        if not self.enabled:
+            return math.inf
+        return math.tan(self.max_road_wheel_angle) / self.wheelbase
+
+    def limit(self, speed: float) -> float:
+        """Largest |l'' + kappa_ref| [1/m] at speed ``speed`` [m/s] (inf when disabled)."""
+        if not self.enabled:
+            return math.inf
+        return min(self.lateral_acceleration / max(speed, 1.0) ** 2, self.steering_limit())
 
 
 @dataclass(frozen=True)
@@ -269,13 +344,21 @@ class StitchConfig:
 
     When the ego is within ``lateral_tolerance`` [m] of the previous plan at its ``s`` and its
     heading l' within ``heading_tolerance`` of the plan's, the new plan starts from the
-    previous plan's (l, l', l'') there; otherwise (or with ``enabled`` off) from the measured
-    state. Both planners use this rule, so they are compared with the same replanning.
+    previous plan's (l, l', l'') there; farther off, from that state moved toward the ego
+    until it is within the tolerances (or, with ``snap_to_measured``, from the measured
+    state); without a previous plan (or with ``enabled`` off) from the measured state. Both
+    planners use this rule, so they are compared with the same replanning.
+
+    ``road_anchored``: the plan starts at the station of a grid fixed to the road at or
+    behind the ego (:func:`planner.stitching.anchored_start`), for both planners; False starts
+    it at the ego, as the paper (and Apollo) do.
     """
 
     lateral_tolerance: float = 0.3
     heading_tolerance: float = 0.03
     enabled: bool = True
+    road_anchored: bool = True
+    snap_to_measured: bool = False
 
     def __post_init__(self) -> None:
         _require_positive(self, ("lateral_tolerance", "heading_tolerance"))
@@ -287,10 +370,12 @@ class ProposedConfig:
 
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
     grid: GridConfig = field(default_factory=GridConfig)
     cost: CostConfig = field(default_factory=CostConfig)
     corridor: CorridorConfig = field(default_factory=CorridorConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
+    curvature: CurvatureConfig = field(default_factory=CurvatureConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
     stitch: StitchConfig = field(default_factory=StitchConfig)
 

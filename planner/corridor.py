@@ -47,16 +47,19 @@ from __future__ import annotations
 import numpy as np
 
 from planner.config import SafetyConfig
-from planner.obstacles import boxes_along_path
+from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
 from planner.records import (
+    BoolArray,
     Corridor,
+    CorridorShape,
     EgoFrenetState,
     FloatArray,
     LaneLayout,
-    ObstacleTrack,
     RoughPath,
 )
+
+_MIN_CLOSING = 1e-3  # [-] a target this close to the ego's speed is treated as never met
 
 
 def lane_index(l: FloatArray, lanes: LaneLayout) -> np.ndarray:
@@ -71,13 +74,21 @@ def lane_corridor(
     sample_l: FloatArray,
     lanes: LaneLayout,
     window: float,
+    reach: float = 0.0,
 ) -> tuple[FloatArray, FloatArray]:
     """Target lane bounds at ``stations``: the lane of the path at the station and every lane
-    visited by the samples at most ``window`` metres ahead of it, clipped to the road."""
+    visited by the samples at most ``window`` metres ahead of it or ``reach`` metres either
+    side of it, clipped to the road.
+
+    ``reach`` is how far the MPC rows that use a station's bounds reach (eq. 27: the ego's
+    front and rear at the steps ``ceil(d / Δs)`` stations away): a station must hold every
+    lane the rough path is in over that stretch, or where the rough path crosses a lane line
+    between two stations the lanes on either side would not overlap and no path could follow
+    it (with the paper's corridor, ``window`` = 0, every bench situation failed so)."""
     centers = np.asarray(lanes.lane_centers, dtype=float)
     lane = lane_index(sample_l, lanes)
     ahead = sample_s[None, :] - stations[:, None]
-    near = (ahead >= 0.0) & (ahead <= window)
+    near = (ahead >= -reach) & (ahead <= max(window, reach))
     own = lane_index(np.interp(stations, sample_s, sample_l), lanes)
     lo_lane = np.minimum(np.where(near, lane[None, :], len(centers)).min(axis=1), own)
     hi_lane = np.maximum(np.where(near, lane[None, :], -1).max(axis=1), own)
@@ -150,72 +161,140 @@ def build_corridor(
     stations: FloatArray,
     rough: RoughPath,
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     lanes: LaneLayout,
     window: float,
     safety: SafetyConfig,
     ego_width: float = 0.0,
+    start_l: float | None = None,
+    continued: Corridor | None = None,
+    seen: BoolArray | None = None,
+    release: float = 0.0,
+    reach: float = 0.0,
 ) -> Corridor:
     """Algorithm 1, line 4: l_min / l_max at ``stations`` (equally spaced, the MPC's Δs,
     starting at the ego), with the lanes the rough path visits within ``window`` metres ahead
     merged in and rate limited from the ego's footprint (``ego_width`` wide; see the module
-    docstring and :meth:`CorridorConfig.window`). ``window`` = 0 gives the
-    rough path's own lane with steps.
+    docstring and :meth:`CorridorConfig.window`). The footprint is centred on ``start_l``,
+    the plan's start offset at ``stations[0]`` (the ego's ``l`` when None). With
+    ``continued`` (the previous cycle's corridor, when the plan is stitched to it) the bounds
+    start from its shaped bounds at ``stations[0]`` instead (:func:`shaping_starts`).
+    ``window`` = 0 gives the rough path's own lane with steps. Only the targets marked in
+    ``seen`` (all when None; :attr:`planner.records.Grid.seen`) cut the constraint: a box
+    the grid did not reach is one the rough path could not avoid (the corridor's last cell,
+    wider than the grid's, can reach a target moving along with the ego that the grid's
+    end does not). ``release`` is :attr:`CorridorConfig.cut_release`, ``reach`` the MPC rows'
+    (:func:`lane_corridor`).
     """
     order = np.argsort(rough.s, kind="stable")
-    l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window)
+    l_min, l_max = lane_corridor(stations, rough.s[order], rough.l[order], lanes, window, reach)
     ref_min, ref_max = l_min, l_max
     if window > 0.0:
         half, slope = 0.5 * ego_width, 2.0 * lanes.lane_width / window
-        start = (max(ego.l - half, lanes.l_right), min(ego.l + half, lanes.l_left))
-        ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, start, slope, True)
-        l_min, l_max = rate_limited_bounds(
-            stations, l_min, l_max, (min(start[0], l_min[0]), max(start[1], l_max[0])),
-            0.5 * slope, False,
-        )
-    if obstacles:
+        centre = ego.l if start_l is None else start_l
+        footprint = (max(centre - half, lanes.l_right), min(centre + half, lanes.l_left))
+        ref_start, start = shaping_starts(stations[0], footprint, (l_min[0], l_max[0]), continued)
+        ref_min, ref_max = rate_limited_bounds(stations, l_min, l_max, ref_start, slope, True)
+        l_min, l_max = rate_limited_bounds(stations, l_min, l_max, start, 0.5 * slope, False)
+        shape = CorridorShape(l_min, l_max, ref_min, ref_max)
+    else:
+        slope = 0.0
+    if prediction.tracks:
         l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
-            stations, rough, ego, obstacles, lanes, safety, (l_min, l_max, ref_min, ref_max)
+            stations, rough, ego, prediction, lanes, safety, (l_min, l_max),
+            anticipated_bounds(stations, ref_min, ref_max, slope), slope, seen, release,
         )
     if window == 0.0:
         return Corridor(s=stations, l_min=l_min, l_max=l_max)
-    ref_min, ref_max = anticipated_bounds(stations, ref_min, ref_max, slope)
     centre = np.clip(0.5 * (ref_min + ref_max), l_min + half, l_max - half)
-    return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre)
+    return Corridor(s=stations, l_min=l_min, l_max=l_max, l_ref=centre, shape=shape)
+
+
+def shaping_starts(
+    s0: float,
+    footprint: tuple[float, float],
+    target: tuple[float, float],
+    continued: Corridor | None,
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Where the reference and the constraint bounds start at station ``s0``.
+
+    Without a previous corridor: the reference at the ego's ``footprint``, the constraint at
+    the footprint joined with the ``target`` corridor there. With one that covers ``s0``:
+    its shaped bounds at ``s0``, the constraint widened to hold the footprint. The bounds are
+    forward recurrences along s (:func:`rate_limited_bounds`), so started from the previous
+    cycle's values they repeat the previous cycle's bounds wherever the target corridor is
+    unchanged: the corridor does not move when the plan's start station moves on.
+    """
+    lo, hi = min(footprint[0], target[0]), max(footprint[1], target[1])
+    shape = continued.shape if continued is not None else None
+    if continued is None or shape is None or not continued.s[0] <= s0 <= continued.s[-1]:
+        return footprint, (lo, hi)
+    k = min(int(np.searchsorted(continued.s, s0, side="right")) - 1, continued.s.size - 2)
+    w = (s0 - float(continued.s[k])) / float(continued.s[k + 1] - continued.s[k])
+    prev = [float(b[k] + w * (b[k + 1] - b[k])) for b in
+            (shape.ref_min, shape.ref_max, shape.l_min, shape.l_max)]
+    return (prev[0], prev[1]), (min(prev[2], footprint[0]), max(prev[3], footprint[1]))
 
 
 def _cut_by_obstacles(
     stations: FloatArray,
     rough: RoughPath,
     ego: EgoFrenetState,
-    obstacles: tuple[ObstacleTrack, ...],
+    prediction: Prediction,
     lanes: LaneLayout,
     safety: SafetyConfig,
-    bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    bounds: tuple[FloatArray, FloatArray],
+    reference: tuple[FloatArray, FloatArray],
+    slope: float,
+    seen: BoolArray | None,
+    release: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Eqs. 13-16 applied to (l_min, l_max) pairs: the constraint and the reference corridor."""
-    lows = [b.copy() for b in bounds[0::2]]
-    highs = [b.copy() for b in bounds[1::2]]
+    """Eqs. 13-16: the constraint ``bounds`` cut at the stations each target covers; the
+    ``reference`` bounds cut by the same box held ``release`` metres beyond the rows it cuts
+    and tapered at ``slope`` metres per metre of longitudinal distance beyond that (a
+    continuous function of the box's position, so a target that moves by less than a
+    station moves the reference by less than a station's taper). Returns the constraint and
+    the reference bounds (lower, upper each)."""
+    lo, hi = bounds[0].copy(), bounds[1].copy()
+    ref_lo, ref_hi = reference[0].copy(), reference[1].copy()
     path_l = np.interp(stations, rough.s, rough.l)
     ds = float(stations[1] - stations[0]) if stations.size > 1 else 1.0
     boxes = boxes_along_path(
-        obstacles,
+        prediction,
         stations,
         ego,
         inflate_s=safety.longitudinal_margin(ego.speed),
         inflate_l=safety.lateral_margin,
     )
     covered = station_overlap(stations, ds, boxes)
-    covered &= (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
-    for k in range(len(obstacles)):
+    # gap between station and box at the ego's arrival there as distance the ego travels
+    # until it meets the box (or since it left it; the gap closes at 1 - vs / v per metre),
+    # beyond the 1.5 stations over which the box still cuts the constraint rows (half a
+    # cell, and the front / rear row of the MPC's next step) and the release
+    gap = np.maximum(np.maximum(boxes.s_min - stations, stations - boxes.s_max), 0.0)
+    closing = np.abs(1.0 - prediction.rows[:, 4:5] / arrival_speed(ego))
+    held = 1.5 * ds + release
+    taper = slope * np.maximum(gap / np.maximum(closing, _MIN_CLOSING) - held, 0.0)
+
+    on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
+    covered &= on_road
+    if seen is not None:
+        covered &= seen[:, None]
+    for k in range(len(prediction.tracks)):
         cov = covered[k]
+        side = cov
         if not cov.any():
-            continue
+            # not met within the corridor: its taper still reaches in, on the side the rough
+            # path takes where the box is nearest (so it fades in and out continuously)
+            nearest = int(np.argmin(taper[k]))
+            if not on_road[k, nearest]:
+                continue
+            side = np.arange(stations.size) == nearest
         centre = 0.5 * (boxes.l_min[k] + boxes.l_max[k])
-        left = pass_left(path_l, cov, centre)
-        for lo, hi in zip(lows, highs, strict=True):
-            if left:
-                lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
-            else:
-                hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
-    return lows[0], highs[0], lows[1], highs[1]
+        if pass_left(path_l, side, centre):
+            lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
+            ref_lo = np.maximum(ref_lo, boxes.l_max[k] - taper[k])
+        else:
+            hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
+            ref_hi = np.minimum(ref_hi, boxes.l_min[k] + taper[k])
+    return lo, hi, ref_lo, ref_hi

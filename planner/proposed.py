@@ -18,18 +18,22 @@ rule (:mod:`planner.stitching`).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from planner.config import ProposedConfig
+from planner.config import EgoGeometry, ProposedConfig
 from planner.corridor import build_corridor
 from planner.dijkstra import SearchResult, search_layered
-from planner.fallback import joined_to_ego, keep_lane_path, shifted_previous
+from planner.fallback import blend_length, joined_to_ego, keep_lane_path, shifted_previous
 from planner.grid import build_grid
-from planner.mpc import CondensedMpc, condense, receding_horizon
+from planner.mpc import CondensedMpc, RecedingResult, condense, receding_horizon
+from planner.obstacles import Prediction
 from planner.qp import QpBackend, make_backend
 from planner.records import (
+    Corridor,
+    FloatArray,
     Grid,
     Plan,
     PlanningInput,
@@ -37,7 +41,7 @@ from planner.records import (
     RoughPath,
     StageTimes,
 )
-from planner.stitching import start_state
+from planner.stitching import StartState, anchored_start
 
 
 def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> float:
@@ -53,11 +57,29 @@ def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> 
     return float(grid.s[max(first - 1, 0)])
 
 
+def reference_curvature(inp: PlanningInput, s: FloatArray) -> FloatArray:
+    """The reference line's curvature at stations ``s`` (0 without ``inp.curvature``)."""
+    return np.zeros_like(s) if inp.curvature is None else inp.curvature.at(s)
+
+
+def row_reach(ego: EgoGeometry, ds: float) -> float:
+    """How far [m] the corridor rows of one MPC step reach along s (eq. 27's f_i, b_i)."""
+    return ds * math.ceil(max(ego.d_front, ego.d_rear) / ds)
+
+
 def previous_step(previous: Plan | None) -> float | None:
     """The MPC step Δs of the previous plan (its station spacing), if there is one."""
     if previous is None or previous.path.s.size < 2:
         return None
     return float(previous.path.s[1] - previous.path.s[0])
+
+
+def continued_corridor(previous: Plan | None, origin: StartState) -> Corridor | None:
+    """The previous plan's corridor when this plan is stitched to that plan (a fresh plan
+    the ego follows): the new corridor continues its shaped bounds."""
+    if previous is None or previous.status is not PlanStatus.OK:
+        return None
+    return previous.corridor
 
 
 class ProposedPlanner:
@@ -97,26 +119,37 @@ class ProposedPlanner:
             message += "; keeping lane"
         else:
             message += "; previous plan shifted"
-        path = joined_to_ego(path, inp.ego, cfg.fallback.blend_distance)
+        room = self.curvature_limit(inp) - float(
+            np.max(np.abs(path.ddl + reference_curvature(inp, path.s)))
+        )
+        length = blend_length(path, inp.ego, cfg.fallback.blend_distance, room)
+        path = joined_to_ego(path, inp.ego, length)
         return Plan(planner=self.name, status=status, message=message, path=path, **parts)  # type: ignore[arg-type]
+
+    def curvature_limit(self, inp: PlanningInput) -> float:
+        """Largest |l'' + kappa_ref| of a plan at the ego's speed (:class:`CurvatureConfig`)."""
+        return self.config.curvature.limit(inp.ego.speed)
 
     def plan(self, inp: PlanningInput) -> Plan:
         """One planning cycle (see the module docstring for the outcomes)."""
         cfg = self.config
         n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
+        origin = anchored_start(inp.ego, inp.previous, ds, cfg.stitch)
+        prediction = Prediction.of(inp.obstacles, inp.lanes, cfg.prediction)
         grid = build_grid(
             inp.ego,
-            inp.obstacles,
+            prediction,
             inp.lanes,
             cfg.look_ahead(ds),
             cfg.grid.step(ds),
             cfg.grid,
             cfg.safety,
             cfg.ego,
+            origin.s,
         )
         t1 = time.perf_counter()
-        start = int(np.abs(grid.l - inp.ego.l).argmin())
+        start = int(np.abs(grid.l - origin.x[0]).argmin())
         search = search_layered(
             grid.occupied,
             grid.l,
@@ -151,15 +184,28 @@ class ProposedPlanner:
                 stop_s=blocking_station(grid, search, cfg.cost.penalty_right),
             )
         rough = RoughPath(s=grid.s, l=grid.l[search.cells])
-        stations = inp.ego.s + ds * np.arange(2 * n + 1)
+        stations = origin.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
-            stations, rough, inp.ego, inp.obstacles, inp.lanes,
-            cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width,
+            stations, rough, inp.ego, prediction, inp.lanes,
+            cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
+            continued_corridor(inp.previous, origin), grid.seen, cfg.corridor.cut_release,
+            row_reach(cfg.ego, ds),
         )
         t3 = time.perf_counter()
-        origin = start_state(inp.ego, inp.previous, cfg.stitch)
         mpc, backend = self.structure(ds)
-        result = receding_horizon(mpc, backend, origin.x, corridor)
+        kappa = reference_curvature(inp, stations)
+        comfort, steering = self.curvature_limit(inp), cfg.curvature.steering_limit()
+        result = receding_horizon(
+            mpc, backend, origin.x, corridor, (-comfort - kappa, comfort - kappa)
+        )
+        bound = "comfort"
+        if result.path is None and steering > comfort:
+            retry = receding_horizon(
+                mpc, backend, origin.x, corridor, (-steering - kappa, steering - kappa)
+            )
+            result = RecedingResult(retry.path, result.solves + retry.solves,
+                                    result.iterations + retry.iterations)
+            bound = "steering"
         t4 = time.perf_counter()
         times = StageTimes(
             grid=t1 - t0, search=t2 - t0, corridor=t3 - t2, mpc=t4 - t3, total=t4 - t0
@@ -180,7 +226,10 @@ class ProposedPlanner:
         return Plan(
             planner=self.name,
             status=PlanStatus.OK,
-            message=f"{grid.mode} grid, {'stitched' if origin.stitched else 'measured'} start",
+            message=(
+                f"{grid.mode} grid, {'stitched' if origin.stitched else 'measured'} start, "
+                f"{bound} curvature bound"
+            ),
             grid=grid,
             rough=rough,
             corridor=corridor,

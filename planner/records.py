@@ -69,9 +69,9 @@ class EgoFrenetState:
 class ObstacleTrack:
     """A target vehicle as the planner sees it: box centre, size and Frenet velocity.
 
-    The planner predicts it at constant velocity: centre at time t is
-    ``(s + vs * t, l + vl * t)``. ``length`` and ``width`` are the real footprint; the planner
-    adds its own inflation (half ego width plus margin).
+    The planners predict it with :class:`planner.obstacles.Prediction` (constant ``vs``;
+    ``vl`` toward the centre of the lane it moves to). ``length`` and ``width`` are the real
+    footprint; the planner adds its own inflation (half ego width plus margin).
     """
 
     id: str
@@ -91,7 +91,8 @@ class ObstacleTrack:
             )
 
     def at(self, t: float | FloatArray) -> tuple[float | FloatArray, float | FloatArray]:
-        """Predicted centre (s, l) after ``t`` seconds at constant velocity."""
+        """Centre (s, l) after ``t`` seconds at constant velocity (for plug-in planners; the
+        shipped planners predict with :class:`planner.obstacles.Prediction`)."""
         return self.s + self.vs * t, self.l + self.vl * t
 
 
@@ -136,7 +137,8 @@ class Grid:
 
     ``occupied[i, j]`` is True when cell (s[i], l[j]) intersects an inflated obstacle box at the
     time the ego reaches s[i]. ``mode`` is ``"fine"`` (a target within the horizon) or
-    ``"cruise"`` (single lateral cell, dl = 0).
+    ``"cruise"`` (single lateral cell, dl = 0). ``seen[k]`` is True when target k's box
+    overlaps some station of the grid on the road (the rough path took it into account).
     """
 
     s: FloatArray
@@ -145,6 +147,7 @@ class Grid:
     dl: float
     occupied: BoolArray
     mode: str
+    seen: BoolArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,18 +159,33 @@ class RoughPath:
 
 
 @dataclass(frozen=True, eq=False)
+class CorridorShape:
+    """The proposed planner's rate-limited corridor bounds before the obstacle cuts, at the
+    corridor's stations (:mod:`planner.corridor`): the constraint bounds and the reference
+    bounds. The next cycle's corridor continues them, so it is the same where nothing changed.
+    """
+
+    l_min: FloatArray
+    l_max: FloatArray
+    ref_min: FloatArray
+    ref_max: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
 class Corridor:
     """The lateral safety corridor (eqs. 11-16): l_min(s) <= l <= l_max(s) for the ego centre
     line before the ego's half width is taken off.
 
     ``l_ref`` is the MPC's lateral reference at the same stations; None means the paper's
-    ``(l_min + l_max) / 2`` (:meth:`reference`).
+    ``(l_min + l_max) / 2`` (:meth:`reference`). ``shape`` is what the next cycle continues
+    (None where the bounds are not rate limited).
     """
 
     s: FloatArray
     l_min: FloatArray
     l_max: FloatArray
     l_ref: FloatArray | None = None
+    shape: CorridorShape | None = None
 
     def reference(self) -> FloatArray:
         """The lateral reference: ``l_ref`` if set, else the corridor centre."""
@@ -222,11 +240,42 @@ class Plan:
     qp_iterations: int = 0
 
 
+# [m] stations relative to the ego at which a caller samples the reference curvature: 20 m
+# behind (a plan starts up to one MPC step behind the ego) to 600 m ahead (the longest plan,
+# the baseline's 8 s horizon at 250 km/h, is 556 m), every 5 m
+CURVATURE_OFFSETS = np.arange(-20.0, 601.0, 5.0)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceCurvature:
+    """Curvature ``kappa`` [1/m] of the road's reference line (positive turning left) at
+    increasing stations ``s`` around and ahead of the ego; linear in between, held beyond the
+    ends (:meth:`at`)."""
+
+    s: FloatArray
+    kappa: FloatArray
+
+    def __post_init__(self) -> None:
+        if self.s.shape != self.kappa.shape or self.s.size < 1:
+            raise PlannerInputError(
+                f"ReferenceCurvature: s {self.s.shape} and kappa {self.kappa.shape} must be "
+                "non-empty and of the same shape"
+            )
+        if not (np.all(np.isfinite(self.s)) and np.all(np.isfinite(self.kappa))):
+            raise PlannerInputError("ReferenceCurvature: s and kappa must be finite")
+
+    def at(self, s: FloatArray) -> FloatArray:
+        """The curvature at stations ``s``."""
+        return np.interp(s, self.s, self.kappa)
+
+
 @dataclass(frozen=True)
 class PlanningInput:
-    """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback)."""
+    """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback).
+    ``curvature`` is the reference line's curvature ahead (None: a straight reference line)."""
 
     ego: EgoFrenetState
     obstacles: tuple[ObstacleTrack, ...]
     lanes: LaneLayout
     previous: Plan | None = None
+    curvature: ReferenceCurvature | None = None

@@ -8,30 +8,61 @@ plan's start, so consecutive plans jitter. The rule used instead:
   ``StitchConfig.lateral_tolerance`` and l' within ``heading_tolerance``), the new plan starts
   from the previous plan's state (l, l', l'') at that ``s``: the plans join without a jump and
   the driver keeps correcting the small deviation it already had;
-* otherwise (first cycle, a fallback the ego did not follow, a deviation larger than the
-  tolerance) it starts from the measured state.
+* if the ego is farther off, the new plan starts from the previous plan's state moved toward
+  the measured state by just what exceeds the tolerance (``pulled``): the start stays within
+  the tolerance of the ego, and it moves continuously as the deviation grows past the
+  tolerance, where snapping to the measured state (``StitchConfig.snap_to_measured``, the
+  rule Apollo and this planner used before) moves the plan by the whole tolerance in one
+  cycle, in the middle of a manoeuvre the driver cuts short (pure pursuit on a lane
+  change's curve runs 0.3 m inside it);
+* without a previous plan covering the ego's ``s`` (first cycle) it starts from the measured
+  state.
 
 The previous plan's state between its stations is exact: the MPC path is a triple integrator
 with constant l''' on each step (eq. 23 with the partial step σ).
+
+Road-anchored start (:func:`anchored_start`): a plan's stations lie on a grid fixed to the
+road, ``s = k Δs``, and the plan starts at the last grid station at or behind the ego. A
+target's corridor cut, which is taken station by station, then moves only when the target
+moves, not each time the ego passes a station, and the condensed MPC of one Δs is unchanged
+(its stations are still Δs apart). The state at that station is the previous plan's when the
+rule above stitches (exact: a previous plan of the same Δs has a station there); otherwise
+the state at the ego carried back along the triple integrator with l''' = 0.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from planner.config import StitchConfig
-from planner.mpc import system_matrices
 from planner.records import EgoFrenetState, FloatArray, Plan, RefinedPath
+
+_GRID_TOLERANCE = 1e-9  # [-] an ego this close (relative to Δs) to a grid station is on it
 
 
 @dataclass(frozen=True, eq=False)
 class StartState:
-    """The MPC start state x_start = (l, l', l'') and whether it came from the previous plan."""
+    """The start state x_start = (l, l', l'') at station ``s`` and whether it came from the
+    previous plan."""
 
     x: FloatArray
     stitched: bool
+    s: float
+    pulled: bool = False
+
+
+def advanced(x: tuple[float, float, float], u: float, sigma: float) -> FloatArray:
+    """The state ``x`` = (l, l', l'') carried ``sigma`` metres along s at constant l''' ``u``
+    (eq. 23 with the step σ; negative σ goes back)."""
+    l, dl, ddl = x
+    return np.array([
+        l + sigma * (dl + sigma * (0.5 * ddl + sigma * u / 6.0)),
+        dl + sigma * (ddl + 0.5 * sigma * u),
+        ddl + sigma * u,
+    ])
 
 
 def path_state(path: RefinedPath, s: float) -> FloatArray | None:
@@ -40,21 +71,49 @@ def path_state(path: RefinedPath, s: float) -> FloatArray | None:
     if path.s.size < 2 or not path.s[0] <= s <= path.s[-1]:
         return None
     k = min(int(np.searchsorted(path.s, s, side="right")) - 1, path.s.size - 2)
-    A, B = system_matrices(s - float(path.s[k]))
-    x = np.array([path.l[k], path.dl[k], path.ddl[k]])
-    return A @ x + B * float(path.dddl[k])
+    x = (float(path.l[k]), float(path.dl[k]), float(path.ddl[k]))
+    return advanced(x, float(path.dddl[k]), s - float(path.s[k]))
 
 
 def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig) -> StartState:
-    """The stitching rule of the module docstring."""
+    """The stitching rule of the module docstring, at the ego's own station."""
     measured = np.array([ego.l, ego.dl, ego.ddl])
     if previous is None or not config.enabled:
-        return StartState(measured, stitched=False)
+        return StartState(measured, stitched=False, s=ego.s)
     planned = path_state(previous.path, ego.s)
-    if (
-        planned is None
-        or abs(planned[0] - ego.l) > config.lateral_tolerance
-        or abs(planned[1] - ego.dl) > config.heading_tolerance
-    ):
-        return StartState(measured, stitched=False)
-    return StartState(planned, stitched=True)
+    if planned is None:
+        return StartState(measured, stitched=False, s=ego.s)
+    # plain floats: this runs every cycle of both planners
+    tol_l, tol_dl = config.lateral_tolerance, config.heading_tolerance
+    off_l, off_dl = float(planned[0]) - ego.l, float(planned[1]) - ego.dl
+    if abs(off_l) <= tol_l and abs(off_dl) <= tol_dl:
+        return StartState(planned, stitched=True, s=ego.s)
+    if config.snap_to_measured:
+        return StartState(measured, stitched=False, s=ego.s)
+    pulled = np.array([ego.l + min(max(off_l, -tol_l), tol_l),
+                       ego.dl + min(max(off_dl, -tol_dl), tol_dl), planned[2]])
+    return StartState(pulled, stitched=True, s=ego.s, pulled=True)
+
+
+def grid_station(s: float, ds: float) -> float:
+    """The last station of the road grid ``k ds`` (k integer) at or behind ``s``."""
+    return ds * math.floor(s / ds + _GRID_TOLERANCE)
+
+
+def anchored_start(
+    ego: EgoFrenetState, previous: Plan | None, ds: float, config: StitchConfig
+) -> StartState:
+    """The start state at the road-grid station at or behind the ego (module docstring); at
+    the ego without ``StitchConfig.road_anchored``."""
+    at_ego = start_state(ego, previous, config)
+    if not config.road_anchored:
+        return at_ego
+    s0 = grid_station(ego.s, ds)
+    if at_ego.stitched and not at_ego.pulled:
+        assert previous is not None
+        planned = path_state(previous.path, s0)
+        if planned is not None:
+            return StartState(planned, stitched=True, s=s0)
+    x = (float(at_ego.x[0]), float(at_ego.x[1]), float(at_ego.x[2]))
+    back = advanced(x, 0.0, s0 - ego.s)  # a step of -σ along the path with l''' = 0
+    return StartState(back, stitched=at_ego.stitched, s=s0)

@@ -18,6 +18,7 @@ from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
 from testbench.planners import SHIPPED, folder_name, load_factory
+from testbench.profiles import load_profile, shipped_profiles, with_profile
 from testbench.scenario import Scenario
 from vehicle.factory import make_vehicle
 from vehicle.fmu_check import check_fmu
@@ -84,9 +85,14 @@ def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
     return scenario if seed is None else dataclasses.replace(scenario, seed=seed)
 
 
+def _with_profile(scenario: Scenario, profile: str | None) -> Scenario:
+    return scenario if profile is None else with_profile(scenario, load_profile(profile))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario into one run folder."""
-    scenario = _with_seed(scenarios.load(args.scenario), args.seed)
+    scenario = _with_profile(_with_seed(scenarios.load(args.scenario), args.seed),
+                             args.planner_profile)
     load_factory(args.planner)  # an unknown planner is bad input before any work starts
     out = Path(args.out) if args.out else Path("runs") / scenario.name / folder_name(args.planner)
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
@@ -97,7 +103,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """The planners (by default the shipped pair) on each scenario with each driver into
     ``OUT/<controller>/<scenario>/<planner>``, then the report (Table 2 with one column per
     driver) into ``OUT/report``."""
-    loaded = [scenarios.load(name) for name in args.scenarios]
+    loaded = [_with_profile(scenarios.load(name), args.planner_profile)
+              for name in args.scenarios]
     planners = [name for name in args.planners.split(",") if name]
     if not planners:
         raise UsageError(f"--planners {args.planners!r}: expected comma-separated planner names")
@@ -222,6 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="twotrack, twotrack-fmu or a path to an .fmu (default: the "
                             "scenario's [vehicle] kind, else twotrack-fmu)")
         p.add_argument("--fmu-map", type=Path, default=None, help="signal mapping TOML")
+        p.add_argument("--planner-profile", default=None, metavar="NAME|PATH",
+                       help="planner overrides laid over the scenario's: a shipped profile "
+                            f"({', '.join(shipped_profiles())}) or a TOML file")
 
     def snapshot_option(p: argparse.ArgumentParser) -> None:
         p.add_argument("--snapshot-times", type=float, nargs="+", default=None, metavar="T",

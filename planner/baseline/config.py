@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from planner.config import StitchConfig
+from planner.config import PredictionConfig, StitchConfig
 
 
 def _require_positive(record: object, names: tuple[str, ...]) -> None:
@@ -109,6 +109,18 @@ class DpPathConfig:
     out_of_road_cost: float = 1e8  # path_out_lane_cost, per evaluation point off the road
     risk_cost: float = 20.0  # Apollo's hard-coded 20 * sigmoid(obstacle_risk_distance - d)
     risk_distance: float = 2.0  # [m] obstacle_risk_distance
+    # departures from Apollo for consistency between cycles (see dp_path.level_stations and
+    # lateral_samples); False / True restore Apollo's rules
+    road_anchored: bool = True
+    heading_scaled_range: bool = False
+    consistency_cost: float = 300.0  # per m² of offset from the previous DP path; 0: Apollo's
+    # no passing on the right, as the proposed planner's C_p (CostConfig.block_right_pass): a
+    # sample more than right_band right of the reference lane costs right_pass_cost at every
+    # level, and a DP path that still goes there is refused (blocked) unless the ego starts
+    # there; block_right_pass = false is Apollo's DP, which passes on either side
+    block_right_pass: bool = True
+    right_pass_cost: float = 1e5  # [-] the proposed planner's C_p right of the reference lane
+    right_band: float = 0.1  # [m] the proposed planner's CostConfig.center_band
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -116,10 +128,14 @@ class DpPathConfig:
             tuple(
                 n
                 for n in _all_names(self)
-                if n not in ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost")
+                if n not in ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
+                             "road_anchored", "heading_scaled_range", "consistency_cost",
+                             "block_right_pass", "right_band")
             ),
         )
-        _require_non_negative(self, ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost"))
+        _require_non_negative(self, ("dddl_cost", "boundary_buffer", "risk_cost", "end_l_cost",
+                                     "consistency_cost", "right_band"))
+
         if not isinstance(self.points_per_range, int) or self.points_per_range < 2:
             raise ValueError(
                 f"DpPathConfig.points_per_range is {self.points_per_range!r}; expected an int >= 2"
@@ -250,6 +266,7 @@ class BaselineConfig:
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     dp: DpPathConfig = field(default_factory=DpPathConfig)
     buffers: ObstacleBuffers = field(default_factory=ObstacleBuffers)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
     bounds: PathBoundsConfig = field(default_factory=PathBoundsConfig)
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)

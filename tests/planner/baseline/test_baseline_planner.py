@@ -8,7 +8,7 @@ import pytest
 from planner.baseline import BaselineConfig, BaselinePlanner
 from planner.baseline.config import DpPathConfig, EgoGeometry
 from planner.config import StitchConfig
-from planner.obstacles import box_along_path
+from planner.obstacles import Prediction, boxes_along_path
 from planner.records import (
     EgoFrenetState,
     LaneLayout,
@@ -56,13 +56,14 @@ def test_one_target_passed_on_the_dp_side_clear_of_the_inflated_box(planner):
     assert plan.status is PlanStatus.OK
     s, l = plan.path.s, plan.path.l
     half = 0.5 * config.ego.width
-    box = box_along_path(
-        target,
+    boxes = boxes_along_path(
+        Prediction.of((target,), inp.lanes, config.prediction),
         s,
         inp.ego,
         inflate_s=0.5 * config.ego.length + config.buffers.longitudinal(inp.ego.speed),
         inflate_l=half + config.buffers.lateral,
     )
+    box = type(boxes)(*(getattr(boxes, f)[0] for f in ("s_min", "s_max", "l_min", "l_max")))
     covered = (s >= box.s_min) & (s <= box.s_max)
     assert covered.sum() > 20  # the ego reaches the target within the horizon
     dp_side = np.mean(plan.rough.l[covered] - target.l) > 0
@@ -166,16 +167,21 @@ def test_stitching_starts_from_the_previous_plan_when_the_ego_is_close_to_it():
     moved = ObstacleTrack(
         "tg", target.s + TARGET_SPEED * s / EGO_SPEED, 0.0, 4.9, 1.9, TARGET_SPEED
     )
-    # within 0.3 m and 0.03 in l' of the plan: stitched; 0.4 m off: from the measured state
-    for offset, stitched in ((0.2, True), (0.4, False)):
+    # within 0.3 m and 0.03 in l' of the plan: stitched; 0.4 m off: the plan's state pulled
+    # to 0.3 m from the ego; with snap_to_measured: from the measured state
+    snap = BaselineConfig(stitching=StitchConfig(snap_to_measured=True))
+    for offset, config, expected_l in ((0.2, BaselineConfig(), on_path[0]),
+                                       (0.4, BaselineConfig(), on_path[0] + 0.1),
+                                       (0.4, snap, None)):
         ego = EgoFrenetState(
             s=s, l=on_path[0] + offset, dl=on_path[1], ddl=0.0, speed=EGO_SPEED
         )
-        plan = BaselinePlanner().plan(
+        plan = BaselinePlanner(config).plan(
             PlanningInput(ego=ego, obstacles=(moved,), lanes=lanes, previous=first)
         )
         start = (plan.path.l[0], plan.path.dl[0], plan.path.ddl[0])
-        expected = on_path if stitched else (ego.l, ego.dl, 0.0)
+        stitched = expected_l is not None
+        expected = (expected_l, on_path[1], on_path[2]) if stitched else (ego.l, ego.dl, 0.0)
         np.testing.assert_allclose(start, expected, atol=1e-9)
         assert ("previous plan" in plan.message) == stitched
 
@@ -188,3 +194,26 @@ def test_path_state_integrates_the_piecewise_constant_jerk():
     for k in (100, 250, 333):
         end = path_state(p, float(p.s[k]) + 0.5)  # the next station, reached by integration
         np.testing.assert_allclose(end, (p.l[k + 1], p.dl[k + 1], p.ddl[k + 1]), atol=1e-6)
+
+
+def test_no_passing_on_the_right_like_the_proposed_planner():
+    # regression case 220's situation: the ego in the left lane, its reference lane, behind a
+    # slower car; only the right lane is free
+    lanes = LaneLayout.uniform(2, 3.5, 1)
+    inp = PlanningInput(ego=_ego(l=3.5), obstacles=(_target(60.0, 3.5),), lanes=lanes)
+    refused = BaselinePlanner().plan(inp)
+    assert refused.status is PlanStatus.BLOCKED and refused.stop_request
+    assert "passing right of the reference lane" in refused.message
+    np.testing.assert_allclose(refused.path.l, 3.5, atol=1e-9)  # keep lane
+    # stop 5 m before the keep-lane path's first conflict: the gap at arrival
+    # 60 - s (1 - 25 / 30.56) - 2.45 - 2.468 falls below the 15.28 m buffer from s = 218.9 m,
+    # first station 219.0 m
+    assert refused.stop_s == pytest.approx(214.0)
+    # Apollo's DP passes on either side: with the rule off the baseline passes on the right
+    apollo = BaselineConfig(dp=replace(DpPathConfig(), block_right_pass=False))
+    passed = BaselinePlanner(apollo).plan(inp)
+    assert passed.status is PlanStatus.OK
+    assert passed.path.l.min() < 1.75 - 0.934  # in the right lane beside the car
+    # the rule does not hold back an ego that starts right of the reference lane
+    from_right = BaselinePlanner().plan(replace(inp, ego=_ego(l=0.0)))
+    assert from_right.status is PlanStatus.OK
