@@ -1,4 +1,5 @@
-"""Tunable parameters of the driver: lateral controllers, speed PI and gap keeping.
+"""Tunable parameters of the driver: lateral controllers, speed control, gap keeping and
+minimal-risk braking.
 
 A scenario's ``[controller]`` table overrides these fields (see docs/scenarios.md).
 """
@@ -54,24 +55,77 @@ class PurePursuitConfig:
 
 @dataclass(frozen=True)
 class SpeedConfig:
-    """PI speed controller on the pedals (u > 0 accelerator, u < 0 brake) with anti-windup."""
+    """Longitudinal driver: an acceleration command turned into continuous pedals.
 
-    kp: float = 0.25  # [1/(m/s)]
-    ki: float = 0.05  # [1/m]
-    integral_limit: float = 0.6  # |ki * integral| bound
-    brake_gain: float = 1.0  # brake pedal per unit of negative u
+    The command is ``speed_gain (v_set - v)`` in [-comfort_decel, max_accel] while cruising,
+    lowered by gap keeping or minimal-risk braking, bounded below by ``max_decel`` and rate
+    limited (``jerk_limit`` towards more acceleration, ``brake_jerk_limit`` towards more
+    braking). Pedals: a feed-forward from the car's full-pedal accelerations plus an integral
+    on the measured acceleration error, then each pedal slew-limited to ``pedal_rate``.
+
+    Feed-forward values for the BMW 5 set (vehicle/params.py): full throttle 4200 N m at the
+    wheels / 0.334 m / 1564 kg = 8.0 m/s² below the power limit, 166 kW / 1564 kg = 106 W/kg
+    above it; full brake 7000 N m / 0.334 m / 1564 kg = 13.4 m/s². ``max_decel`` is the
+    driver's brake-force limit: with the 65 % front brake share the rear wheels of that set
+    lock near 8 m/s² on mu = 1, so the driver stops at 7 m/s² (a car with ABS may take more).
+    """
+
+    speed_gain: float = 0.5  # [1/s] acceleration per m/s of speed error
+    max_accel: float = 1.5  # [m/s²] cruise acceleration (comfort, and no rear-wheel spin)
+    comfort_decel: float = 2.0  # [m/s²] cruise deceleration above the set speed
+    max_decel: float = 7.0  # [m/s²] deepest deceleration the driver commands
+    jerk_limit: float = 2.5  # [m/s³] rate of the command towards more acceleration
+    brake_jerk_limit: float = 12.0  # [m/s³] rate of the command towards more braking
+    pedal_rate: float = 2.5  # [1/s] fastest change of either pedal (0 -> 1 in 0.4 s)
+    full_throttle_accel: float = 8.0  # [m/s²] feed-forward: full throttle below the power limit
+    power_per_mass: float = 106.0  # [W/kg] feed-forward: power limit at the wheels per mass
+    full_brake_decel: float = 13.4  # [m/s²] feed-forward: full brake
+    feedback_gain: float = 0.3  # [1/(m/s²) / s] integral of the acceleration error
+    feedback_limit: float = 0.2  # |pedal| bound of the integral term
+    standstill_brake: float = 0.3  # brake pedal held below standstill_speed when slowing
+    standstill_speed: float = 0.3  # [m/s]
 
 
 @dataclass(frozen=True)
 class GapConfig:
-    """Intelligent Driver Model gap keeping behind a leader or before a requested stop."""
+    """Intelligent Driver Model gap keeping behind a leader or before a requested stop.
+
+    Every target ahead within ``stopping distance + margin`` (comfortable stop at
+    ``comfort_decel`` after ``reaction_time``) is a candidate, whatever the plan's length. It
+    is in the ego's path when, at the station where the ego would reach it, its footprint
+    (now, or ``lateral_prediction_time`` ahead at its lateral speed) overlaps the planned
+    path's offset (the path's end offset beyond its end) within the two half widths plus
+    ``lateral_overlap``. A target once in the path stays a leader until it is clear by
+    ``release_margin`` more, and for at least ``hold_time`` (hysteresis); the planner's stop
+    point likewise stays for ``hold_time`` after the last stop request.
+    """
 
     time_headway: float = 1.5  # [s]
     min_gap: float = 5.0  # [m]
     max_accel: float = 1.5  # [m/s²]
     comfort_decel: float = 2.5  # [m/s²]
-    speed_time_constant: float = 1.0  # [s] converts the IDM acceleration to a speed error
     lateral_overlap: float = 0.2  # [m] extra half-width when deciding that a target is ahead
+    release_margin: float = 0.5  # [m] more clearance needed to let a leader go
+    hold_time: float = 1.0  # [s] a leader (or stop point) is kept at least this long
+    reaction_time: float = 1.0  # [s] in the look-ahead distance
+    lateral_prediction_time: float = 2.0  # [s] a lane-changing target's offset this far ahead
+
+
+@dataclass(frozen=True)
+class MinimalRiskConfig:
+    """Minimal-risk braking while the planner is blocked or falls back.
+
+    It starts when at least ``trigger_time`` of the last ``window`` seconds of planning
+    cycles were ``blocked`` or ``fallback`` and ends after ``release_time`` of consecutive
+    ``ok`` cycles; meanwhile the ego decelerates at ``decel`` in the lane the planner's
+    fallback path keeps (gap keeping may ask for more).
+    """
+
+    enabled: bool = True
+    trigger_time: float = 0.6  # [s]
+    window: float = 1.0  # [s]
+    release_time: float = 1.0  # [s]
+    decel: float = 2.0  # [m/s²] comfortable (<= 3)
 
 
 @dataclass(frozen=True)
@@ -86,3 +140,4 @@ class ControllerConfig:
     pure_pursuit: PurePursuitConfig = field(default_factory=PurePursuitConfig)
     speed: SpeedConfig = field(default_factory=SpeedConfig)
     gap: GapConfig = field(default_factory=GapConfig)
+    minimal_risk: MinimalRiskConfig = field(default_factory=MinimalRiskConfig)

@@ -14,10 +14,14 @@ the state at the cycle start:
 The planner's computing time is measured with ``perf_counter``. The refined path is resampled
 (cubic Hermite on l, l'), extended 60 m at its end lateral offset, converted to x, y, heading
 and curvature through the road and handed to the lateral controller. The speed controller
-follows the set speed, or keeps a gap behind the nearest target whose footprint lies across
-the planned path ahead, or stops before ``stop_s`` when the planner requests it.
+(:mod:`testbench.speed_control`) follows the set speed, keeps a gap to every target in or
+entering the planned path within its stopping distance and stops before ``stop_s`` when the
+planner requests it (:mod:`testbench.gap_keeping`), and brakes comfortably while the planner
+is blocked or falls back (:mod:`testbench.minimal_risk`).
 
 Collisions are checked each step with oriented footprints (SAT); the run stops at the first.
+Then each monitor of :mod:`testbench.monitors` (road departure, loss of control) may end the
+run with its own status.
 """
 
 from __future__ import annotations
@@ -35,16 +39,20 @@ from planner.obstacles import obstacle_rows
 from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
+from testbench.gap_keeping import EgoLongitudinal, LeaderSelector
+from testbench.minimal_risk import MinimalRisk
+from testbench.monitors import EgoSample, make_monitors
 from testbench.road import Road, frenet_derivatives
 from testbench.runfolder import PlanSnapshot
 from testbench.scenario import Scenario
-from testbench.speed_control import Leader, SpeedController
+from testbench.speed_control import SpeedController
 from testbench.traffic import Traffic
 from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutputs
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
     "road_wheel_angle", "s", "l", "accel_pedal", "brake_pedal", "tracking_error", "gap_mode",
+    "accel_command", "minimal_risk",
 )
 TARGET_LOG_FIELDS: tuple[str, ...] = ("x", "y", "yaw", "s", "l")
 PATH_EXTENSION = 60.0  # [m] the refined path is continued at its end offset this far
@@ -77,6 +85,7 @@ class SimResult:
     min_gap: float
     sim_time: float
     wall_time: float
+    monitor_metrics: dict[str, float]
 
 
 def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
@@ -97,33 +106,6 @@ def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
     dl = np.concatenate([dl, np.zeros(ext.size)])
     ddl = np.concatenate([ddl, np.zeros(ext.size)])
     return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
-
-
-def _leader(plan: Plan, traffic: Traffic, ego_s: float, ego_speed: float, ego_front: float,
-            ego_half_width: float, margin: float) -> Leader | None:
-    """The requested stop point, or the nearest target the planned path runs into.
-
-    A target is in the ego's path when the ego, at its current speed, would reach it (at
-    constant target speed) at a station inside the planned path where the path's lateral
-    offset is within the two half widths plus ``margin`` of the target's. Beyond the path's
-    end the planner has not decided yet, so such a target does not count.
-    """
-    best: Leader | None = None
-    if plan.stop_request and plan.stop_s is not None:
-        best = Leader(plan.stop_s - ego_s - ego_front, 0.0)
-    path = plan.path
-    for target in traffic.targets:
-        gap = target.s - ego_s - ego_front - 0.5 * target.spec.length
-        if target.s <= ego_s or (best is not None and gap >= best.gap):
-            continue
-        closing = ego_speed - target.vs
-        meet = target.s + target.vs * max(gap, 0.0) / closing if closing > 0.0 else target.s
-        if meet > path.s[-1]:
-            continue
-        l_path = float(np.interp(meet, path.s, path.l))
-        if abs(target.l - l_path) <= 0.5 * target.spec.width + ego_half_width + margin:
-            best = Leader(gap, target.vs)
-    return best
 
 
 class CoSimulation:
@@ -152,6 +134,9 @@ class CoSimulation:
         lanes = road.lanes(sc.ego.lane)
         traffic = Traffic(sc.targets, road)
         speed_ctl = SpeedController(self.config.speed, self.config.gap, sc.ego.set_speed)
+        selector = LeaderSelector(self.config.gap)
+        minimal_risk = MinimalRisk(self.config.minimal_risk, 1.0 / rates.planner_hz)
+        monitors = make_monitors(road, geo, sc.monitors)
         n_t = len(traffic.targets)
         log = np.full((n_steps + 1, len(LOG_COLUMNS)), np.nan)
         target_log = np.full((n_steps + 1, n_t, len(TARGET_LOG_FIELDS)), np.nan)
@@ -186,14 +171,15 @@ class CoSimulation:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
                     tracked = _resampled_path(road, plan, self.config.path_resolution)
+                    minimal_risk.update(plan.status)
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
-                leader = _leader(plan, traffic, s, out.vx, geo.cg_to_front, 0.5 * geo.width,
-                                 self.config.gap.lateral_overlap)
+                leaders = selector.leaders(t, plan, traffic.targets, EgoLongitudinal(
+                    s, out.vx, geo.cg_to_front, 0.5 * geo.width))
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)
-                accel, brake = speed_ctl.pedals(out.vx, dt, leader)
+                accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders, minimal_risk.decel)
                 cy, sy = math.cos(out.yaw), math.sin(out.yaw)
                 ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
                                 out.yaw, ego_length, geo.width)
@@ -207,11 +193,18 @@ class CoSimulation:
                     target_log[k, j] = (target.x, target.y, target.yaw, target.s, target.l)
                 log[k] = (t, out.x, out.y, out.yaw, out.vx, out.vy, out.yaw_rate, out.ax, out.ay,
                           steer, out.road_wheel_angle, s, l, accel, brake, error,
-                          float(speed_ctl.gap_active))
+                          float(speed_ctl.gap_active), speed_ctl.command,
+                          float(minimal_risk.active))
                 rows = k + 1
                 if hit:
                     collisions = 1
                     status, message = "collision", f"collision with a target at t = {t:.2f} s"
+                    break
+                sample = EgoSample(t, out, s, l, road.pose_at(s)[2])
+                verdict = next((v for m in monitors if (v := m.check(sample)) is not None),
+                               None)
+                if verdict is not None:
+                    status, message = verdict.status, verdict.message
                     break
                 if k == n_steps:
                     break
@@ -232,6 +225,7 @@ class CoSimulation:
             target_log=target_log[:rows].copy(), snapshots=snapshots, cycles=cycles,
             collisions=collisions, min_gap=min_gap, sim_time=max(rows - 1, 0) * dt,
             wall_time=wall,
+            monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
         )
 
     def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float, traffic: Traffic,

@@ -79,8 +79,23 @@ def compute(result: SimResult) -> dict[str, float | int]:
         "tracking_error_median_m": float(np.median(tracking)) if tracking.size else 0.0,
         "tracking_error_max_m": float(np.max(tracking)) if tracking.size else 0.0,
         "gap_keeping_fraction": float(np.mean(log["gap_mode"])) if tracking.size else 0.0,
+        **detection_metrics(result),
     }
     return metrics
+
+
+def detection_metrics(result: SimResult) -> dict[str, float | int]:
+    """Road departure and loss of control (:mod:`testbench.monitors`): 0/1 flags from the
+    run's status, the monitors' extreme values, and the time spent in minimal-risk braking."""
+    log = result.log
+    peaks = {k: v for k, v in result.monitor_metrics.items() if np.isfinite(v)}
+    return {
+        "off_road": int(result.status == "off_road"),
+        "loss_of_control": int(result.status == "loss_of_control"),
+        **peaks,
+        "minimal_risk_time_s": float(np.sum(log["minimal_risk"]) * np.median(np.diff(log["t"])))
+        if log["t"].size > 1 else 0.0,
+    }
 
 
 def derived_columns(result: SimResult) -> dict[str, FloatArray]:

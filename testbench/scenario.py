@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from testbench.controller_config import ControllerConfig
+from testbench.monitors import MonitorConfig
 from testbench.overrides import OverrideError, apply_overrides
 from testbench.road import Road, Segment
 from testbench.traffic import LaneChange, SpeedProfile, TargetSpec, Trigger
@@ -72,6 +73,7 @@ class Scenario:
     ego: EgoSpec
     targets: tuple[TargetSpec, ...]
     controller: ControllerConfig
+    monitors: MonitorConfig = field(default_factory=MonitorConfig)
     planner_overrides: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({})
     )
@@ -250,6 +252,7 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
             raise ScenarioError(file, f"targets[{i}].id", f"a unique id; {tid!r} is used twice")
     controller = _overrides(file, "controller", top.raw("controller", False) or {},
                             ControllerConfig())
+    monitors = _overrides(file, "monitors", top.raw("monitors", False) or {}, MonitorConfig())
     planner_raw = top.table("planner")
     planner_overrides = {}
     for kind in ("proposed", "baseline"):
@@ -263,7 +266,7 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
     scenario = Scenario(
         name=name, path=path, description=description, seed=seed, duration=duration,
         rates=rates, segments=segments, n_lanes=n_lanes, lane_width=lane_width, ego=ego,
-        targets=targets, controller=controller,
+        targets=targets, controller=controller, monitors=monitors,
         planner_overrides=MappingProxyType(planner_overrides),
     )
     _check_start_overlap(scenario)

@@ -1,0 +1,167 @@
+"""End-of-run checks consulted by the co-simulation loop every controller step.
+
+A run that looks fine but is not must never report ``completed``. Each monitor sees the ego
+each step (:class:`EgoSample`) and either lets the run go on (``None``) or ends it with an
+:class:`EndOfRun` (a status and a message). The loop asks every monitor in order after the
+collision check and stops at the first verdict, so a further end condition (for example a
+"goal reached" check for CommonRoad scenarios, ending with ``completed``) is one more class
+with the same :meth:`Monitor.check` method, added to the list :func:`make_monitors` returns.
+
+Shipped monitors and their limits (:class:`MonitorConfig`, the scenario's ``[monitors]``
+table overrides them):
+
+* :class:`RoadDeparture`, status ``off_road``: a corner of the ego's footprint lies more
+  than ``off_road_margin`` (0.5 m) past the outer edge of the outermost lane. Corners are
+  placed with the heading relative to the road on a locally straight road (the error of that
+  on a curve of radius R is about (4.9 m)² / 2R, below 0.03 m for R >= 400 m).
+* :class:`LossOfControl`, status ``loss_of_control``: the heading relative to the road
+  exceeds ``heading_limit`` (0.5 rad, 29 deg), or the body side-slip angle atan(vy / vx)
+  exceeds ``slip_limit`` (0.15 rad, 8.6 deg; only above ``slip_min_speed`` = 5 m/s, where it
+  is defined), for longer than ``hold_time`` (0.2 s); or the ego moves backwards faster than
+  ``reverse_speed`` (0.5 m/s). A lane change at 100 km/h turns the ego by about 0.05 rad
+  relative to the road, and a car at the limit of adhesion on dry road slides at 0.05-0.1
+  rad: past these limits it is spinning.
+
+Each monitor also keeps the extreme value it saw (:meth:`Monitor.peaks`), which the run
+reports in ``run.json`` metrics: ``road_edge_excess_max_m`` (how far the footprint got past
+the edge, negative while inside), ``heading_error_max_rad``, ``side_slip_max_rad`` and
+``vx_min_mps``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+from testbench.road import Road
+from vehicle.interface import VehicleGeometry, VehicleOutputs
+
+OFF_ROAD, LOSS_OF_CONTROL = "off_road", "loss_of_control"
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    """Limits of the shipped monitors (see the module docstring)."""
+
+    off_road_margin: float = 0.5  # [m] footprint past the outer road edge
+    heading_limit: float = 0.5  # [rad] heading relative to the road
+    slip_limit: float = 0.15  # [rad] body side-slip angle
+    slip_min_speed: float = 5.0  # [m/s] side slip is checked above this speed
+    hold_time: float = 0.2  # [s] heading or slip beyond its limit this long
+    reverse_speed: float = 0.5  # [m/s] moving backwards faster than this
+
+
+@dataclass(frozen=True)
+class EgoSample:
+    """The ego at one controller step: time, vehicle outputs, Frenet pose and the road's
+    heading at ``s``."""
+
+    t: float
+    out: VehicleOutputs
+    s: float
+    l: float
+    road_heading: float
+
+
+@dataclass(frozen=True)
+class EndOfRun:
+    """A monitor's verdict: the run ends with ``status`` and ``message``."""
+
+    status: str
+    message: str
+
+
+class Monitor(Protocol):
+    """An end-of-run check."""
+
+    def check(self, sample: EgoSample) -> EndOfRun | None:
+        """The verdict for this step, or None to go on."""
+        ...
+
+    def peaks(self) -> dict[str, float]:
+        """Extreme values seen so far, for the run's metrics."""
+        ...
+
+
+def heading_error(sample: EgoSample) -> float:
+    """Ego yaw minus the road heading, wrapped to (-pi, pi]."""
+    d = sample.out.yaw - sample.road_heading
+    return math.atan2(math.sin(d), math.cos(d))
+
+
+class RoadDeparture:
+    """``off_road`` once the footprint is more than ``margin`` past an outer road edge."""
+
+    def __init__(self, road: Road, geometry: VehicleGeometry, margin: float) -> None:
+        self.l_right = -0.5 * road.lane_width
+        self.l_left = (road.n_lanes - 0.5) * road.lane_width
+        self.front, self.rear, self.half_width = (geometry.cg_to_front, geometry.cg_to_rear,
+                                                  0.5 * geometry.width)
+        self.margin = margin
+        self.excess_max = -math.inf
+
+    def edge_excess(self, sample: EgoSample) -> float:
+        """How far the footprint reaches past the nearer outer edge [m] (negative inside)."""
+        de = heading_error(sample)
+        c, sn = math.cos(de), math.sin(de)
+        side = self.half_width * abs(c)
+        left = max(self.front * sn, -self.rear * sn) + side
+        right = max(-self.front * sn, self.rear * sn) + side
+        return max(sample.l + left - self.l_left, self.l_right - (sample.l - right))
+
+    def check(self, sample: EgoSample) -> EndOfRun | None:
+        excess = self.edge_excess(sample)
+        self.excess_max = max(self.excess_max, excess)
+        if excess > self.margin:
+            side = "left" if sample.l > 0.5 * (self.l_left + self.l_right) else "right"
+            return EndOfRun(OFF_ROAD, f"left the road at t = {sample.t:.2f} s: footprint "
+                                      f"{excess:.2f} m past the {side} edge (limit "
+                                      f"{self.margin:g} m)")
+        return None
+
+    def peaks(self) -> dict[str, float]:
+        return {"road_edge_excess_max_m": self.excess_max}
+
+
+class LossOfControl:
+    """``loss_of_control`` on a spin, a slide or reversing (limits in :class:`MonitorConfig`)."""
+
+    def __init__(self, config: MonitorConfig) -> None:
+        self.config = config
+        self.since: float | None = None  # first time of the current exceedance
+        self.heading_max = 0.0
+        self.slip_max = 0.0
+        self.vx_min = math.inf
+
+    def check(self, sample: EgoSample) -> EndOfRun | None:
+        c, out = self.config, sample.out
+        de = abs(heading_error(sample))
+        slip = abs(math.atan2(out.vy, out.vx)) if out.vx > c.slip_min_speed else 0.0
+        self.heading_max = max(self.heading_max, de)
+        self.slip_max = max(self.slip_max, slip)
+        self.vx_min = min(self.vx_min, out.vx)
+        if out.vx < -c.reverse_speed:
+            return EndOfRun(LOSS_OF_CONTROL, f"moving backwards at t = {sample.t:.2f} s "
+                                             f"(vx = {out.vx:.2f} m/s)")
+        if de <= c.heading_limit and slip <= c.slip_limit:
+            self.since = None
+            return None
+        if self.since is None:
+            self.since = sample.t
+        if sample.t - self.since < c.hold_time:
+            return None
+        return EndOfRun(LOSS_OF_CONTROL, f"lost control at t = {sample.t:.2f} s: heading "
+                                         f"{de:.2f} rad to the road (limit {c.heading_limit:g}),"
+                                         f" side slip {slip:.2f} rad (limit {c.slip_limit:g}) "
+                                         f"for {c.hold_time:g} s")
+
+    def peaks(self) -> dict[str, float]:
+        return {"heading_error_max_rad": self.heading_max, "side_slip_max_rad": self.slip_max,
+                "vx_min_mps": self.vx_min}
+
+
+def make_monitors(road: Road, geometry: VehicleGeometry, config: MonitorConfig
+                  ) -> list[Monitor]:
+    """The monitors the loop consults each step, in order."""
+    return [RoadDeparture(road, geometry, config.off_road_margin), LossOfControl(config)]
