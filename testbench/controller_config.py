@@ -97,7 +97,9 @@ class GapConfig:
     path's offset (the path's end offset beyond its end) within the two half widths plus
     ``lateral_overlap``. A target once in the path stays a leader until it is clear by
     ``release_margin`` more, and for at least ``hold_time`` (hysteresis); the planner's stop
-    point likewise stays for ``hold_time`` after the last stop request.
+    point likewise stays for ``hold_time`` after the last stop request. Braking for a stop
+    point no target explains, and minimal-risk braking, pause while a target behind in the
+    ego's lane closes in with a time to collision below ``rear_ttc``.
     """
 
     time_headway: float = 1.5  # [s]
@@ -109,6 +111,7 @@ class GapConfig:
     hold_time: float = 1.0  # [s] a leader (or stop point) is kept at least this long
     reaction_time: float = 1.0  # [s] in the look-ahead distance
     lateral_prediction_time: float = 2.0  # [s] a lane-changing target's offset this far ahead
+    rear_ttc: float = 5.0  # [s] no braking without a threat ahead while one closes from behind
 
 
 @dataclass(frozen=True)
@@ -117,11 +120,13 @@ class MinimalRiskConfig:
 
     It starts when at least ``trigger_time`` of the last ``window`` seconds of planning
     cycles were ``blocked`` or ``fallback`` and ends after ``release_time`` of consecutive
-    ``ok`` cycles; meanwhile the ego decelerates at ``decel`` in the lane the planner's
-    fallback path keeps (gap keeping may ask for more).
+    ``ok`` cycles; meanwhile the ego decelerates at ``decel`` (gap keeping may ask for more)
+    and, with ``hold_lane``, the driver holds the lane it was in when the braking started.
+    The braking pauses while a target closes in from behind (``GapConfig.rear_ttc``).
     """
 
     enabled: bool = True
+    hold_lane: bool = True
     trigger_time: float = 0.6  # [s]
     window: float = 1.0  # [s]
     release_time: float = 1.0  # [s]

@@ -39,7 +39,7 @@ from planner.obstacles import obstacle_rows
 from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
-from testbench.gap_keeping import EgoLongitudinal, LeaderSelector
+from testbench.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
 from testbench.minimal_risk import MinimalRisk
 from testbench.monitors import EgoSample, make_monitors
 from testbench.road import Road, frenet_derivatives
@@ -108,6 +108,16 @@ def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
     return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
 
 
+def _lane_path(road: Road, s: float, lane_l: float, speed: float, resolution: float
+               ) -> TrackedPath:
+    """The centre line of the lane at offset ``lane_l`` from just behind the ego to 8 s of
+    travel (at least 100 m) ahead: what the driver follows during minimal-risk braking."""
+    stations = np.arange(s - 5.0, s + max(100.0, 8.0 * speed), resolution)
+    zeros = np.zeros_like(stations)
+    return TrackedPath(road.path_to_cartesian(stations, np.full_like(stations, lane_l), zeros,
+                                              zeros))
+
+
 class CoSimulation:
     """One closed-loop run of ``scenario`` with ``planner``, ``vehicle`` and a driver."""
 
@@ -170,16 +180,22 @@ class CoSimulation:
                 if k % plan_every == 0:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
-                    tracked = _resampled_path(road, plan, self.config.path_resolution)
-                    minimal_risk.update(plan.status)
+                    minimal_risk.update(plan.status, l, lanes)
+                    tracked = (_lane_path(road, s, minimal_risk.lane_l, out.vx,
+                                          self.config.path_resolution)
+                               if minimal_risk.holds_lane else
+                               _resampled_path(road, plan, self.config.path_resolution))
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
-                leaders = selector.leaders(t, plan, traffic.targets, EgoLongitudinal(
-                    s, out.vx, geo.cg_to_front, 0.5 * geo.width))
+                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width)
+                rear_threat = closing_from_behind(self.config.gap, s, l, ego_lon,
+                                                  0.5 * ego_length, traffic.targets)
+                leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat)
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)
-                accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders, minimal_risk.decel)
+                accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders,
+                                                minimal_risk.decel(rear_threat))
                 cy, sy = math.cos(out.yaw), math.sin(out.yaw)
                 ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
                                 out.yaw, ego_length, geo.width)

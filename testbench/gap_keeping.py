@@ -16,10 +16,19 @@ entering the path counts before it arrives.
 
 Hysteresis (:class:`testbench.controller_config.GapConfig`): a target once in the path stays
 a leader while its overlap test passes with ``release_margin`` more clearance, and for at
-least ``hold_time`` after it last passed the strict test. The planner's stop request (a
-``blocked`` plan's ``stop_s``) is a standing leader, held ``hold_time`` after the last
-request at the last requested station, so a plan flickering between blocked and ok does not
-switch the brake on and off.
+least ``hold_time`` after it last passed the strict test.
+
+The planner's stop request (a ``blocked`` plan's ``stop_s``, the first station it cannot
+pass at the ego's current speed) is honoured through the targets that cause it: every target
+ahead whose predicted station when the ego reaches ``stop_s`` lies within
+``0.5 length + ego front + time_headway * v`` of ``stop_s`` becomes a leader at its real gap
+and speed, braking at most ``comfort_decel`` for it. So a plan blocked behind a slower car in
+the next lane, which the planner may not pass on the right, makes the ego follow that car; a
+target in the ego's path is a leader in its own right, without that bound. A stop point no
+target explains is a standing leader at ``stop_s``, also braking at most ``comfort_decel``,
+and not at all while a target closes in from behind (:func:`closing_from_behind`).
+The request is held ``hold_time`` after the last blocked plan, so a plan flickering between
+blocked and ok does not switch the brake on and off.
 """
 
 from __future__ import annotations
@@ -44,6 +53,22 @@ class EgoLongitudinal:
     half_width: float
 
 
+def closing_from_behind(config: GapConfig, ego_s: float, ego_l: float, ego: EgoLongitudinal,
+                        ego_half_length: float, targets: list[Target]) -> bool:
+    """True when a target behind the ego, laterally overlapping it (two half widths plus
+    ``lateral_overlap``), closes in with a time to collision below ``rear_ttc``."""
+    for target in targets:
+        if target.s >= ego_s:
+            continue
+        gap = ego_s - target.s - ego_half_length - 0.5 * target.spec.length
+        closing = target.vs - ego.speed
+        overlap = abs(target.l - ego_l) <= (0.5 * target.spec.width + ego.half_width
+                                             + config.lateral_overlap)
+        if overlap and closing > 0.0 and gap < config.rear_ttc * closing:
+            return True
+    return False
+
+
 class LeaderSelector:
     """Leaders for the speed controller, with hysteresis (module docstring)."""
 
@@ -51,6 +76,7 @@ class LeaderSelector:
         self.config = config
         self._last_in_path: dict[str, float] = {}  # target id -> last time it was in the path
         self._stop: tuple[float, float] | None = None  # (stop station, last request time)
+        self._blocking: dict[str, float] = {}  # target id -> last time it explained a stop
 
     def look_ahead(self, speed: float) -> float:
         """Distance within which targets are considered [m]."""
@@ -73,29 +99,45 @@ class LeaderSelector:
         predicted = abs(target.l + target.vl * ahead - l_path) - half
         return min(now, predicted)
 
-    def leaders(self, t: float, plan: Plan, targets: list[Target], ego: EgoLongitudinal
-                ) -> list[Leader]:
-        """Every obstacle the ego must keep a gap to at time ``t``."""
+    def _explain_stop(self, stop_s: float, targets: list[Target], ego: EgoLongitudinal
+                      ) -> list[str]:
+        """Ids of the targets ahead that will be near ``stop_s`` when the ego gets there."""
+        reach_time = max(stop_s - ego.s, 0.0) / max(ego.speed, 1.0)
+        window = ego.front + self.config.time_headway * ego.speed
+        return [target.spec.id for target in targets if target.s > ego.s
+                and abs(target.s + target.vs * reach_time - stop_s)
+                <= 0.5 * target.spec.length + window]
+
+    def leaders(self, t: float, plan: Plan, targets: list[Target], ego: EgoLongitudinal,
+                rear_threat: bool = False) -> list[Leader]:
+        """Every obstacle the ego must keep a gap to at time ``t`` (``rear_threat``: a target
+        closes in from behind, see :func:`closing_from_behind`)."""
         c = self.config
         out: list[Leader] = []
         if plan.stop_request and plan.stop_s is not None:
             self._stop = (plan.stop_s, t)
-        if self._stop is not None:
-            stop_s, since = self._stop
-            if t - since <= c.hold_time:
-                out.append(Leader(stop_s - ego.s - ego.front, 0.0))
-            else:
-                self._stop = None
+            explained = self._explain_stop(plan.stop_s, targets, ego)
+            for tid in explained:
+                self._blocking[tid] = t
+            if not explained and not rear_threat:
+                out.append(Leader(plan.stop_s - ego.s - ego.front, 0.0, c.comfort_decel))
+        elif (self._stop is not None and t - self._stop[1] <= c.hold_time
+              and not self._blocking and not rear_threat):
+            out.append(Leader(self._stop[0] - ego.s - ego.front, 0.0, c.comfort_decel))
+        self._blocking = {k: v for k, v in self._blocking.items() if t - v <= c.hold_time}
         reach = self.look_ahead(ego.speed)
         for target in targets:
+            tid = target.spec.id
             if target.s <= ego.s:
-                self._last_in_path.pop(target.spec.id, None)
+                self._last_in_path.pop(tid, None)
                 continue
             gap = target.s - ego.s - ego.front - 0.5 * target.spec.length
+            if tid in self._blocking and gap > 0.0:
+                out.append(Leader(gap, target.vs, c.comfort_decel))
+                continue
             if gap > reach:
                 continue
             clearance = self._clearance(plan, target, ego, gap)
-            tid = target.spec.id
             if clearance <= c.lateral_overlap:
                 self._last_in_path[tid] = t
             elif tid not in self._last_in_path:

@@ -6,15 +6,19 @@ the lane centre) or ``blocked`` (no collision-free path: keep lane and stop befo
 car in any meaningful sense, so :class:`MinimalRisk` requests a comfortable deceleration
 (``MinimalRiskConfig.decel``, at most 3 m/s²) once at least ``trigger_time`` of the last
 ``window`` seconds of cycles were not ``ok``, and withdraws it after ``release_time`` of
-consecutive ``ok`` cycles. The lateral driver meanwhile follows the planner's fallback path
-(the lane centre, or the previous plan); gap keeping may brake harder.
+consecutive ``ok`` cycles. Meanwhile the lateral driver holds the centre of the lane the
+ego was in when the braking started (``hold_lane``; otherwise it follows the planner's
+fallback path, which may be a lane change the last ok plan began), and gap keeping may brake
+harder. The braking pauses while a target behind closes in on the ego
+(:func:`testbench.gap_keeping.closing_from_behind`): braking then would invite a rear-end
+collision, so the ego holds its speed and still keeps its gaps ahead.
 """
 
 from __future__ import annotations
 
 from collections import deque
 
-from planner.records import PlanStatus
+from planner.records import LaneLayout, PlanStatus
 from testbench.controller_config import MinimalRiskConfig
 
 
@@ -27,19 +31,27 @@ class MinimalRisk:
         self._recent: deque[bool] = deque(maxlen=max(1, round(config.window / cycle_time)))
         self._ok_streak = 0
         self.active = False
+        self.lane_l = 0.0  # centre of the lane held while active
 
-    def update(self, status: PlanStatus) -> None:
-        """Record one planning cycle's status."""
+    def update(self, status: PlanStatus, ego_l: float, lanes: LaneLayout) -> None:
+        """Record one planning cycle's status, with the ego at lateral offset ``ego_l``."""
         ok = status is PlanStatus.OK
         self._recent.append(not ok)
         self._ok_streak = self._ok_streak + 1 if ok else 0
         degraded = sum(self._recent) * self.cycle_time
         if self.config.enabled and degraded >= self.config.trigger_time - 1e-9:
+            if not self.active:
+                self.lane_l = min(lanes.lane_centers, key=lambda c: abs(c - ego_l))
             self.active = True
         elif self.active and self._ok_streak * self.cycle_time >= self.config.release_time - 1e-9:
             self.active = False
 
     @property
-    def decel(self) -> float:
-        """Requested deceleration [m/s²] (0 when inactive)."""
-        return self.config.decel if self.active else 0.0
+    def holds_lane(self) -> bool:
+        """True while the driver should hold :attr:`lane_l` instead of the planned path."""
+        return self.active and self.config.hold_lane
+
+    def decel(self, rear_threat: bool) -> float:
+        """Requested deceleration [m/s²]: 0 when inactive or while ``rear_threat`` (a target
+        closing in from behind, :func:`testbench.gap_keeping.closing_from_behind`)."""
+        return self.config.decel if self.active and not rear_threat else 0.0

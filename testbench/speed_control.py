@@ -32,10 +32,12 @@ from testbench.controller_config import GapConfig, SpeedConfig
 
 @dataclass(frozen=True)
 class Leader:
-    """An obstacle ahead in the ego's path: bumper-to-bumper gap [m] and its speed [m/s]."""
+    """An obstacle ahead in the ego's path: bumper-to-bumper gap [m], its speed [m/s] and
+    the deepest deceleration [m/s²] it may ask for."""
 
     gap: float
     speed: float
+    max_decel: float = math.inf
 
 
 def idm_acceleration(config: GapConfig, speed: float, set_speed: float, leader: Leader) -> float:
@@ -73,8 +75,8 @@ class SpeedController:
         c = self.speed_config
         wanted = min(max(c.speed_gain * (self.set_speed - speed), -c.comfort_decel),
                      c.max_accel)
-        gap = min((idm_acceleration(self.gap_config, speed, self.set_speed, leader)
-                   for leader in leaders), default=math.inf)
+        gap = min((max(idm_acceleration(self.gap_config, speed, self.set_speed, leader),
+                        -leader.max_decel) for leader in leaders), default=math.inf)
         self.gap_active = gap < wanted
         wanted = min(wanted, gap)
         if decel_request > 0.0:
