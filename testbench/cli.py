@@ -79,6 +79,34 @@ def cmd_list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _shown(path: Path) -> str:
+    """``path`` for a message, shortened when absurdly long."""
+    text = str(path)
+    return text if len(text) <= 200 else f"{text[:100]}...({len(text)} characters)"
+
+
+def prepare_out_dir(path: Path) -> Path:
+    """Create the output folder ``path`` and make sure it can be written, before any
+    simulation starts (a bad ``--out`` found after a long run would lose its results)."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{_shown(path)}: --out: expected a directory, but it is a file")
+    parent = path
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"{_shown(path)}: --out: expected a directory that can be created, "
+                         f"but {_shown(parent)} is a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".testbench-write-check"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"{_shown(path)}: --out: expected a directory that can be created and "
+                         f"written ({exc.strerror})") from None
+    return path
+
+
 def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
     return scenario if seed is None else dataclasses.replace(scenario, seed=seed)
 
@@ -86,7 +114,8 @@ def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario into one run folder."""
     scenario = _with_seed(scenarios.load(args.scenario), args.seed)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name / args.planner
+    out = prepare_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name
+                          / args.planner)
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
 
@@ -95,6 +124,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Both planners on each scenario, then the report."""
     loaded = [scenarios.load(name) for name in args.scenarios]
     out = Path(args.out)
+    for scenario in loaded:
+        for planner in PLANNERS:
+            prepare_out_dir(out / scenario.name / planner)
+    prepare_out_dir(out / "report")
     failed = False
     run_dirs = []
     for scenario in loaded:

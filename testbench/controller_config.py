@@ -1,12 +1,17 @@
 """Tunable parameters of the driver: lateral controllers, speed control, gap keeping and
 minimal-risk braking.
 
-A scenario's ``[controller]`` table overrides these fields (see docs/scenarios.md).
+A scenario's ``[controller]`` table overrides these fields (see docs/scenarios.md). Every
+record checks its own values on construction (finite, and within the range its comment
+states), so a bad override fails at load with the dotted key (:class:`FieldError`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+
+from testbench.overrides import FieldError, check_ranges
 
 
 @dataclass(frozen=True)
@@ -31,6 +36,10 @@ class StanleyConfig:
     slip_feedforward: float = 1.253e-2  # [rad s²/m] front-axle slip angle per m/s²
     preview_time: float = 0.5  # [s] curvature averaged over this much travel ahead
 
+    def __post_init__(self) -> None:
+        check_ranges(self, {"gain": 100.0, "softening": 100.0, "preview_time": 10.0},
+                     {"yaw_damping": 10.0, "slip_feedforward": 1.0})
+
 
 @dataclass(frozen=True)
 class PurePursuitConfig:
@@ -51,6 +60,10 @@ class PurePursuitConfig:
     min_lookahead: float = 8.0  # [m]
     understeer: float = 2.95e-3  # [rad s²/m] road-wheel angle per m/s² beyond L k
     rear_slip: float = 9.81e-3  # [rad s²/m] rear-axle slip angle per m/s²
+
+    def __post_init__(self) -> None:
+        check_ranges(self, {"lookahead_time": 10.0, "min_lookahead": 200.0},
+                     {"understeer": 1.0, "rear_slip": 1.0})
 
 
 @dataclass(frozen=True)
@@ -85,6 +98,14 @@ class SpeedConfig:
     standstill_brake: float = 0.3  # brake pedal held below standstill_speed when slowing
     standstill_speed: float = 0.3  # [m/s]
 
+    def __post_init__(self) -> None:
+        check_ranges(self, {"speed_gain": 10.0, "max_accel": 10.0, "comfort_decel": 10.0,
+                            "max_decel": 15.0, "jerk_limit": 100.0, "brake_jerk_limit": 100.0,
+                            "pedal_rate": 100.0, "full_throttle_accel": 50.0,
+                            "power_per_mass": 1000.0, "full_brake_decel": 50.0},
+                     {"feedback_gain": 10.0, "feedback_limit": 1.0, "standstill_brake": 1.0,
+                      "standstill_speed": 5.0})
+
 
 @dataclass(frozen=True)
 class GapConfig:
@@ -113,6 +134,12 @@ class GapConfig:
     lateral_prediction_time: float = 2.0  # [s] a lane-changing target's offset this far ahead
     rear_ttc: float = 5.0  # [s] no braking without a threat ahead while one closes from behind
 
+    def __post_init__(self) -> None:
+        check_ranges(self, {"max_accel": 10.0, "comfort_decel": 10.0},
+                     {"time_headway": 10.0, "min_gap": 100.0, "lateral_overlap": 10.0,
+                      "release_margin": 10.0, "hold_time": 60.0, "reaction_time": 10.0,
+                      "lateral_prediction_time": 10.0, "rear_ttc": 60.0})
+
 
 @dataclass(frozen=True)
 class MinimalRiskConfig:
@@ -132,6 +159,13 @@ class MinimalRiskConfig:
     release_time: float = 1.0  # [s]
     decel: float = 2.0  # [m/s²] comfortable (<= 3)
 
+    def __post_init__(self) -> None:
+        check_ranges(self, {"window": 60.0, "release_time": 60.0, "decel": 3.0},
+                     {"trigger_time": 60.0})
+        if self.trigger_time > self.window:
+            raise FieldError("trigger_time", f"expected at most window ({self.window:g} s), "
+                                             f"got {self.trigger_time!r}")
+
 
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -146,3 +180,10 @@ class ControllerConfig:
     speed: SpeedConfig = field(default_factory=SpeedConfig)
     gap: GapConfig = field(default_factory=GapConfig)
     minimal_risk: MinimalRiskConfig = field(default_factory=MinimalRiskConfig)
+
+    def __post_init__(self) -> None:
+        check_ranges(self, {"steering_ratio": 100.0, "max_steering_wheel_angle": 4.0 * math.pi,
+                            "path_resolution": 10.0})
+        if self.path_resolution < 0.05:
+            raise FieldError("path_resolution", "expected a number in [0.05, 10] m, got "
+                                                f"{self.path_resolution!r}")

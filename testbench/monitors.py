@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from testbench.overrides import check_ranges
 from testbench.road import Road
 from vehicle.interface import VehicleGeometry, VehicleOutputs
 
@@ -50,6 +51,12 @@ class MonitorConfig:
     slip_min_speed: float = 5.0  # [m/s] side slip is checked above this speed
     hold_time: float = 0.2  # [s] heading or slip beyond its limit this long
     reverse_speed: float = 0.5  # [m/s] moving backwards faster than this
+
+    def __post_init__(self) -> None:
+        check_ranges(self, {"heading_limit": math.pi, "slip_limit": 0.5 * math.pi,
+                            "hold_time": 60.0},
+                     {"off_road_margin": 100.0, "slip_min_speed": 100.0,
+                      "reverse_speed": 100.0})
 
 
 @dataclass(frozen=True)

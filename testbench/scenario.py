@@ -2,11 +2,14 @@
 
 The schema is documented for users in docs/scenarios.md. Every problem is a
 :class:`ScenarioError` whose message names the file, the dotted key (``targets[1].speed_kmh``)
-and what was expected.
+and what was expected. Validation is linear in the size of the file and bounded by the
+limits below (stated in docs/scenarios.md), so a bad or huge file fails within a second,
+before any memory is allocated for the run.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import tomllib
@@ -17,8 +20,6 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-import numpy as np
-
 from testbench.controller_config import ControllerConfig
 from testbench.monitors import MonitorConfig
 from testbench.overrides import OverrideError, apply_overrides
@@ -26,6 +27,25 @@ from testbench.road import Road, Segment
 from testbench.traffic import LaneChange, SpeedProfile, TargetSpec, Trigger
 
 KMH = 1.0 / 3.6
+
+# Limits (docs/scenarios.md "Limits"). Together they bound a run's memory: the loop logs
+# duration x controller_hz rows for the ego and for every target.
+MAX_FILE_BYTES = 256 * 1024  # tomllib reads about 0.4 MB/s on the 2-core machine
+MAX_NAME_LENGTH = 100
+MAX_DURATION = 3600.0  # [s]
+MAX_TARGETS = 100
+MAX_VEHICLE_STEPS = 10_000_000  # duration x controller_hz x (1 + targets), about 400 MB of log
+MAX_ROAD_LENGTH = 100_000.0  # [m]
+MAX_SEGMENTS = 1000
+MAX_LANE_CHANGES = 20  # per target
+MAX_PROFILE_POINTS = 1000
+PLANNER_HZ = (0.5, 100.0)
+CONTROLLER_HZ = (1.0, 1000.0)
+VEHICLE_HZ = (1.0, 100_000.0)
+# Planner config integers that size arrays (a huge one would exhaust memory in the planner)
+PLANNER_INT_LIMITS = {"horizon": 200, "reference_window": 200, "points_per_range": 100,
+                      "max_iter": 1_000_000}
+PLANNER_FLOAT_LIMIT = 1e12  # |value| of any planner float override
 
 
 class ScenarioError(ValueError):
@@ -117,11 +137,30 @@ def resolve_path(name_or_path: str) -> Path:
     return path
 
 
+def read_text(path: Path) -> str:
+    """The file's text: at most MAX_FILE_BYTES of UTF-8, else a :class:`ScenarioError`."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(str(path), "(file)",
+                                f"expected a scenario file of at most {MAX_FILE_BYTES // 1024} "
+                                f"KiB (room for {MAX_TARGETS} targets), got {size / 1e6:.1f} MB")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(str(path), "(file)", f"a readable file ({exc.strerror})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), "(file)",
+                            f"expected a UTF-8 text file (TOML); byte 0x{raw[exc.start]:02x} at "
+                            f"offset {exc.start} is not UTF-8 (a binary file?)") from None
+
+
 def load(name_or_path: str) -> Scenario:
     """Load and validate a scenario by shipped name or path."""
     path = resolve_path(name_or_path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), "(file)", f"valid TOML ({exc})") from None
     return parse(data, path)
@@ -200,30 +239,27 @@ class _Table:
             raise self.error(unknown[0], f"unknown key; expected one of {known}")
 
 
-def _positive(v: float) -> bool:
-    return v > 0.0
-
-
-def _non_negative(v: float) -> bool:
-    return v >= 0.0
-
-
 # --- parsing ---------------------------------------------------------------------------------
 
 def parse(data: dict[str, Any], path: Path) -> Scenario:
     """Validate the TOML document ``data`` read from ``path``."""
     file = str(path)
     top = _Table(file, "", data)
-    name = top.string("name", path.stem)
+    name = _name(top, path.stem)
     description = top.string("description", "")
-    seed = top.integer("seed", 0, lambda v: v >= 0, "an integer >= 0")
-    duration = top.number("duration", None, _positive, "a duration > 0 s")
+    seed = top.integer("seed", 0, lambda v: 0 <= v < 2**63, "an integer in [0, 2^63)")
+    duration = top.number("duration", None, lambda v: 0.0 < v <= MAX_DURATION,
+                          f"a duration in (0, {MAX_DURATION:g}] s")
     rates = _rates(top.table("rates"))
     road_table = top.table("road")
     n_lanes = road_table.integer("lanes", None, lambda v: 1 <= v <= 8, "1 <= lanes <= 8")
     lane_width = road_table.number("lane_width", 3.5, lambda v: 2.0 <= v <= 6.0,
                                    "a width in [2, 6] m")
     segments = _segments(road_table)
+    road_length = sum(seg.length for seg in segments)
+    if road_length > MAX_ROAD_LENGTH:
+        raise road_table.error("segments", f"a road of at most {MAX_ROAD_LENGTH:g} m in total, "
+                                           f"got {road_length:g} m")
     road_table.finish()
 
     def lane(table: _Table, key: str) -> int:
@@ -235,7 +271,8 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
                                  "a set speed in (0, 250] km/h") * KMH
     ego = EgoSpec(
         lane=lane(ego_table, "lane"),
-        s0=ego_table.number("s0", 0.0, _non_negative, "a station >= 0 m"),
+        s0=ego_table.number("s0", 0.0, lambda v: 0.0 <= v <= road_length,
+                            f"a station on the road, in [0, {road_length:g}] m"),
         set_speed=set_speed,
         start_speed=ego_table.number("start_speed_kmh", set_speed / KMH,
                                      lambda v: 0.0 <= v <= 250.0,
@@ -243,13 +280,22 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
     )
     ego_table.finish()
     targets_raw = top.array("targets", required=False) or []
+    if len(targets_raw) > MAX_TARGETS:
+        raise top.error("targets", f"at most {MAX_TARGETS} targets, got {len(targets_raw)}")
+    steps = duration * rates.controller_hz * (1 + len(targets_raw))
+    if steps > MAX_VEHICLE_STEPS:
+        raise top.error("duration", f"duration x rates.controller_hz x (1 + targets) at most "
+                                    f"{MAX_VEHICLE_STEPS:,} logged vehicle steps, got {steps:,.0f}")
     targets = tuple(
-        _target(_Table(file, f"targets[{i}]", t), lane) for i, t in enumerate(targets_raw)
+        _target(_Table(file, f"targets[{i}]", t), lane, road_length)
+        for i, t in enumerate(targets_raw)
     )
-    ids = [t.id for t in targets]
-    for i, tid in enumerate(ids):
-        if tid in ids[:i]:
-            raise ScenarioError(file, f"targets[{i}].id", f"a unique id; {tid!r} is used twice")
+    seen: dict[str, int] = {}
+    for i, target in enumerate(targets):
+        if target.id in seen:
+            raise ScenarioError(file, f"targets[{i}].id", f"a unique id; {target.id!r} is "
+                                                          f"also targets[{seen[target.id]}].id")
+        seen[target.id] = i
     controller = _overrides(file, "controller", top.raw("controller", False) or {},
                             ControllerConfig())
     monitors = _overrides(file, "monitors", top.raw("monitors", False) or {}, MonitorConfig())
@@ -274,10 +320,26 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
     return scenario
 
 
+def _name(top: _Table, default: str) -> str:
+    name = top.string("name", default)
+    bad = not name or name in (".", "..") or len(name) > MAX_NAME_LENGTH or any(
+        ch in "/\\" or not ch.isprintable() for ch in name)
+    if bad:
+        shown = name if len(name) <= 40 else f"{name[:40]}... ({len(name)} characters)"
+        raise top.error("name", f"a name of 1-{MAX_NAME_LENGTH} printable characters without "
+                                f"/ or \\ (it names the run folder), got {shown!r}")
+    return name
+
+
+def _rate(t: _Table, key: str, default: float, limits: tuple[float, float]) -> float:
+    lo, hi = limits
+    return t.number(key, default, lambda v: lo <= v <= hi, f"a rate in [{lo:g}, {hi:g}] Hz")
+
+
 def _rates(t: _Table) -> Rates:
-    planner = t.number("planner_hz", 10.0, _positive, "a rate > 0 Hz")
-    controller = t.number("controller_hz", 100.0, _positive, "a rate > 0 Hz")
-    vehicle = t.number("vehicle_hz", 1000.0, _positive, "a rate > 0 Hz")
+    planner = _rate(t, "planner_hz", 10.0, PLANNER_HZ)
+    controller = _rate(t, "controller_hz", 100.0, CONTROLLER_HZ)
+    vehicle = _rate(t, "vehicle_hz", 1000.0, VEHICLE_HZ)
     for key, fast, slow in (("controller_hz", controller, planner),
                             ("vehicle_hz", vehicle, controller)):
         ratio = fast / slow
@@ -290,14 +352,15 @@ def _rates(t: _Table) -> Rates:
 def _segments(road: _Table) -> tuple[Segment, ...]:
     raw = road.array("segments")
     assert raw is not None
-    if not raw:
-        raise road.error("segments", "at least one segment")
+    if not raw or len(raw) > MAX_SEGMENTS:
+        raise road.error("segments", f"1 to {MAX_SEGMENTS} segments, got {len(raw)}")
     out = []
     curvature_check = (lambda v: abs(v) <= 0.2, "a curvature |k| <= 0.2 1/m (negative = right)")
     for i, item in enumerate(raw):
         t = _Table(road.file, f"{road.key('segments')}[{i}]", item)
         kind = t.string("type")
-        length = t.number("length", None, _positive, "a length > 0 m")
+        length = t.number("length", None, lambda v: 0.0 < v <= MAX_ROAD_LENGTH,
+                          f"a length in (0, {MAX_ROAD_LENGTH:g}] m")
         if kind == "straight":
             out.append(Segment.straight(length))
         elif kind == "arc":
@@ -312,10 +375,13 @@ def _segments(road: _Table) -> tuple[Segment, ...]:
     return tuple(out)
 
 
-def _target(t: _Table, lane: Callable[[_Table, str], int]) -> TargetSpec:
+def _target(t: _Table, lane: Callable[[_Table, str], int], road_length: float) -> TargetSpec:
     tid = t.string("id")
+    if not 1 <= len(tid) <= MAX_NAME_LENGTH:
+        raise t.error("id", f"an id of 1-{MAX_NAME_LENGTH} characters, got {len(tid)}")
     target_lane = lane(t, "lane")
-    s0 = t.number("s0", None, _non_negative, "a station >= 0 m")
+    s0 = t.number("s0", None, lambda v: 0.0 <= v <= road_length,
+                  f"a station on the road, in [0, {road_length:g}] m")
     speed = t.number("speed_kmh", None, lambda v: 0.0 <= v <= 250.0,
                      "a speed in [0, 250] km/h") * KMH
     length = t.number("length", 4.9, lambda v: 1.0 <= v <= 25.0, "a length in [1, 25] m")
@@ -328,32 +394,42 @@ def _target(t: _Table, lane: Callable[[_Table, str], int]) -> TargetSpec:
         speeds = _numbers(p, "speeds_kmh")
         if len(times) != len(speeds) or not times:
             raise p.error("speeds_kmh", f"as many entries as times ({len(times)}), non-empty")
+        if len(times) > MAX_PROFILE_POINTS:
+            raise p.error("times", f"at most {MAX_PROFILE_POINTS} points, got {len(times)}")
         if any(b <= a for a, b in itertools.pairwise(times)):
             raise p.error("times", "strictly increasing times")
-        if any(v < 0.0 for v in speeds):
-            raise p.error("speeds_kmh", "speeds >= 0 km/h")
+        if any(not 0.0 <= v <= 250.0 for v in speeds):
+            raise p.error("speeds_kmh", "speeds in [0, 250] km/h")
         p.finish()
         profile = SpeedProfile(tuple(times), tuple(v * KMH for v in speeds))
     changes = []
-    for j, item in enumerate(t.array("lane_changes", required=False) or []):
+    changes_raw = t.array("lane_changes", required=False) or []
+    if len(changes_raw) > MAX_LANE_CHANGES:
+        raise t.error("lane_changes", f"at most {MAX_LANE_CHANGES}, got {len(changes_raw)}")
+    for j, item in enumerate(changes_raw):
         c = _Table(t.file, f"{t.key('lane_changes')}[{j}]", item)
         to_lane = lane(c, "to_lane")
-        duration = c.number("duration", 4.0, _positive, "a duration > 0 s")
+        duration = c.number("duration", 4.0, lambda v: 0.0 < v <= 120.0,
+                            "a duration in (0, 120] s")
         at_time = c.raw("at_time", False)
         gap = c.raw("gap_below", False)
         if (at_time is None) == (gap is None):
             raise c.error("at_time", "exactly one trigger: at_time [s] or gap_below [m]")
         trigger = Trigger(
-            at_time=c.number("at_time", None, _non_negative, "a time >= 0 s")
+            at_time=c.number("at_time", None, lambda v: 0.0 <= v <= MAX_DURATION,
+                             f"a time in [0, {MAX_DURATION:g}] s")
             if at_time is not None else None,
-            gap_below=c.number("gap_below") if gap is not None else None,
+            gap_below=c.number("gap_below", None, lambda v: abs(v) <= MAX_ROAD_LENGTH,
+                               f"a gap in [-{MAX_ROAD_LENGTH:g}, {MAX_ROAD_LENGTH:g}] m")
+            if gap is not None else None,
         )
         new_speed = c.raw("speed_kmh", False)
         changes.append(LaneChange(
             to_lane=to_lane, duration=duration, trigger=trigger,
             speed=c.number("speed_kmh", None, lambda v: 0.0 <= v <= 250.0,
                            "a speed in [0, 250] km/h") * KMH if new_speed is not None else None,
-            accel=c.number("accel", 2.0, _positive, "an acceleration > 0 m/s²"),
+            accel=c.number("accel", 2.0, lambda v: 0.0 < v <= 20.0,
+                           "an acceleration in (0, 20] m/s²"),
         ))
         c.finish()
     t.finish()
@@ -383,19 +459,29 @@ _EGO_LENGTH, _EGO_WIDTH = 4.94, 1.87
 
 
 def _check_start_overlap(sc: Scenario) -> None:
-    """No two vehicles (ego included) may overlap at t = 0 (boxes in Frenet coordinates)."""
-    boxes = [("ego", sc.ego.lane, sc.ego.s0, _EGO_LENGTH, _EGO_WIDTH)] + [
-        (f"targets[{i}]", t.lane, t.s0, t.length, t.width) for i, t in enumerate(sc.targets)
+    """No two vehicles (ego included) may overlap at t = 0 (boxes in Frenet coordinates).
+
+    Sweep along s: boxes sorted by their rear end, each compared only with the boxes whose
+    rear end lies before its front end (at most a few, as lengths are <= 25 m), so the check
+    is O(n log n) rather than O(n²).
+    """
+    boxes = [("ego", sc.ego.lane * sc.lane_width, sc.ego.s0, _EGO_LENGTH, _EGO_WIDTH)] + [
+        (f"targets[{i}]", t.lane * sc.lane_width, t.s0, t.length, t.width)
+        for i, t in enumerate(sc.targets)
     ]
-    centres = np.array([[b[2], b[1] * sc.lane_width] for b in boxes]).reshape(-1, 2)
-    for i in range(len(boxes)):
-        for j in range(i):
-            ds = abs(centres[i, 0] - centres[j, 0])
-            dl = abs(centres[i, 1] - centres[j, 1])
-            if ds < 0.5 * (boxes[i][3] + boxes[j][3]) and dl < 0.5 * (boxes[i][4] + boxes[j][4]):
+    order = sorted(range(len(boxes)), key=lambda i: boxes[i][2] - 0.5 * boxes[i][3])
+    for pos, i in enumerate(order):
+        _, l_i, s_i, len_i, w_i = boxes[i]
+        for j in order[pos + 1:]:
+            _, l_j, s_j, len_j, w_j = boxes[j]
+            if s_j - 0.5 * len_j >= s_i + 0.5 * len_i:
+                break
+            if abs(l_i - l_j) < 0.5 * (w_i + w_j) and abs(s_i - s_j) < 0.5 * (len_i + len_j):
+                first, second = sorted((i, j))
                 raise ScenarioError(
-                    str(sc.path), f"{boxes[i][0]}.s0",
-                    f"a start position clear of {boxes[j][0]} (the footprints overlap at t = 0)",
+                    str(sc.path), f"{boxes[second][0]}.s0",
+                    f"a start position clear of {boxes[first][0]} (the footprints overlap at "
+                    f"t = 0)",
                 )
 
 
@@ -404,4 +490,22 @@ def _check_planner_overrides(sc: Scenario) -> None:
     from testbench.planners import PLANNERS  # the planner registry (lazy: heavy imports)
 
     for kind in sc.planner_overrides:
-        sc.planner_config(kind, PLANNERS[kind].default_config())
+        config = sc.planner_config(kind, PLANNERS[kind].default_config())
+        _check_planner_sizes(str(sc.path), f"planner.{kind}", config)
+
+
+def _check_planner_sizes(file: str, prefix: str, config: Any) -> None:
+    """Bound the planner config's array sizes and float magnitudes (the planner checks its
+    own ranges; these keep a huge value from exhausting memory or time)."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        key = f"{prefix}.{f.name}"
+        if dataclasses.is_dataclass(value):
+            _check_planner_sizes(file, key, value)
+        elif isinstance(value, int) and not isinstance(value, bool):
+            limit = PLANNER_INT_LIMITS.get(f.name)
+            if limit is not None and value > limit:
+                raise ScenarioError(file, key, f"expected at most {limit}, got {value}")
+        elif isinstance(value, float) and abs(value) > PLANNER_FLOAT_LIMIT:
+            raise ScenarioError(file, key, f"expected |value| <= {PLANNER_FLOAT_LIMIT:g}, got "
+                                           f"{value!r}")

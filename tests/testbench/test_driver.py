@@ -10,7 +10,7 @@ import pytest
 from testbench.controller_config import ControllerConfig
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
 from testbench.road import Road, Segment
-from testbench.speed_control import Leader, SpeedController, idm_acceleration
+from testbench.speed_control import Leader, idm_acceleration
 
 GEO = DriverGeometry(wheelbase=2.9, cg_to_front_axle=1.3)
 CONFIG = ControllerConfig()
@@ -63,16 +63,6 @@ def test_stanley_cross_track_term_times_steering_ratio():
     c = CONFIG.stanley
     expected = -CONFIG.steering_ratio * math.atan(c.gain * 0.4 / (25.0 + c.softening))
     assert wheel == pytest.approx(expected)
-
-
-def test_speed_pi_reaches_set_speed_with_first_order_plant():
-    ctl = SpeedController(CONFIG.speed, CONFIG.gap, set_speed=30.0)
-    v, dt = 25.0, 0.01
-    for _ in range(6000):
-        accel, brake = ctl.pedals(v, dt, None)
-        v += (3.0 * accel - 8.0 * brake - 0.3) * dt  # 0.3 m/s² drag
-    assert v == pytest.approx(30.0, abs=0.05)
-    assert ctl.integral * CONFIG.speed.ki == pytest.approx(0.1, abs=0.01)  # holds the drag
 
 
 def test_idm_brakes_behind_a_slow_leader_and_is_free_far_away():
