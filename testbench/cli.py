@@ -168,6 +168,34 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_fuzz(args: argparse.Namespace) -> int:
+    """Generate N survivable random scenarios, run them, print the outcome counts."""
+    from testbench.fuzz import campaign
+    from testbench.fuzz.generator import FuzzSettings
+
+    if args.n < 1 or args.n > 100_000:
+        raise UsageError(f"testbench fuzz: N: expected 1..100000 scenarios, got {args.n}")
+    if not 1.0 <= args.duration <= scenarios.MAX_DURATION:
+        raise UsageError(f"testbench fuzz: --duration: expected 1..{scenarios.MAX_DURATION:g} s,"
+                         f" got {args.duration:g}")
+    out = prepare_out_dir(Path(args.out))
+    paths = campaign.write_scenarios(args.n, args.seed, out / "scenarios",
+                                     FuzzSettings(duration=args.duration))
+    runs = campaign.run_list(paths, args.planner or list(PLANNERS),
+                             args.controller or list(CONTROLLERS), args.vehicle, out / "runs")
+    sys.stderr.write(f"fuzz: {len(paths)} scenarios in {out / 'scenarios'}, {len(runs)} runs\n")
+    records = campaign.execute_runs(runs, args.workers)
+    campaign.write_results(out / "results.csv", records)
+    for key, counts in campaign.outcome_counts(records).items():
+        print(f"{key:26s} " + ", ".join(f"{status} {n}" for status, n in sorted(counts.items())))
+    for r in records:
+        if r.status != "completed":
+            print(f"{r.status}: {r.spec.scenario.stem} {r.spec.planner}/{r.spec.controller}: "
+                  f"{r.message}")
+    print(f"results written to {out / 'results.csv'}")
+    return EXIT_OK if all(r.status == "completed" for r in records) else EXIT_RUN_FAILED
+
+
 def cmd_fmu(args: argparse.Namespace) -> int:
     """Build the bundled FMU, or check an FMU against the vehicle interface."""
     if args.fmu_command == "build":
@@ -229,6 +257,19 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="planner timings and co-simulation speed")
     bench.add_argument("--json", action="store_true", help="JSON alone on stdout")
     bench.set_defaults(func=cmd_bench)
+
+    fuzz = sub.add_parser("fuzz", help="N seeded random survivable scenarios, run and counted")
+    fuzz.add_argument("n", type=int, metavar="N")
+    fuzz.add_argument("--seed", type=int, default=0)
+    fuzz.add_argument("--out", default="runs/fuzz")
+    fuzz.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    fuzz.add_argument("--duration", type=float, default=30.0, help="simulated seconds each")
+    fuzz.add_argument("--planner", action="append", choices=list(PLANNERS),
+                      help="repeat for several (default: all)")
+    fuzz.add_argument("--controller", action="append", choices=list(CONTROLLERS),
+                      help="repeat for several (default: all)")
+    fuzz.add_argument("--vehicle", default="twotrack-fmu")
+    fuzz.set_defaults(func=cmd_fuzz)
 
     fmu = sub.add_parser("fmu", help="build or check an FMU")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)
