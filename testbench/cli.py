@@ -88,15 +88,15 @@ def _shown(path: Path) -> str:
 def prepare_out_dir(path: Path) -> Path:
     """Create the output folder ``path`` and make sure it can be written, before any
     simulation starts (a bad ``--out`` found after a long run would lose its results)."""
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"{_shown(path)}: --out: expected a directory, but it is a file")
-    parent = path
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise UsageError(f"{_shown(path)}: --out: expected a directory that can be created, "
-                         f"but {_shown(parent)} is a file")
     try:
+        if path.exists() and not path.is_dir():
+            raise UsageError(f"{_shown(path)}: --out: expected a directory, but it is a file")
+        parent = path
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir():
+            raise UsageError(f"{_shown(path)}: --out: expected a directory that can be "
+                             f"created, but {_shown(parent)} is a file")
         path.mkdir(parents=True, exist_ok=True)
         probe = path / ".testbench-write-check"
         probe.write_bytes(b"")

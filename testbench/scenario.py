@@ -147,7 +147,8 @@ def read_text(path: Path) -> str:
                                 f"KiB (room for {MAX_TARGETS} targets), got {size / 1e6:.1f} MB")
         raw = path.read_bytes()
     except OSError as exc:
-        raise ScenarioError(str(path), "(file)", f"a readable file ({exc.strerror})") from None
+        raise ScenarioError(str(path), "(file)",
+                            f"expected a readable file ({exc.strerror})") from None
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -258,8 +259,8 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
     segments = _segments(road_table)
     road_length = sum(seg.length for seg in segments)
     if road_length > MAX_ROAD_LENGTH:
-        raise road_table.error("segments", f"a road of at most {MAX_ROAD_LENGTH:g} m in total, "
-                                           f"got {road_length:g} m")
+        raise road_table.error("segments", f"expected a road of at most {MAX_ROAD_LENGTH:g} m "
+                                           f"in total, got {road_length:g} m")
     road_table.finish()
 
     def lane(table: _Table, key: str) -> int:
@@ -281,11 +282,13 @@ def parse(data: dict[str, Any], path: Path) -> Scenario:
     ego_table.finish()
     targets_raw = top.array("targets", required=False) or []
     if len(targets_raw) > MAX_TARGETS:
-        raise top.error("targets", f"at most {MAX_TARGETS} targets, got {len(targets_raw)}")
+        raise top.error("targets",
+                        f"expected at most {MAX_TARGETS} targets, got {len(targets_raw)}")
     steps = duration * rates.controller_hz * (1 + len(targets_raw))
     if steps > MAX_VEHICLE_STEPS:
-        raise top.error("duration", f"duration x rates.controller_hz x (1 + targets) at most "
-                                    f"{MAX_VEHICLE_STEPS:,} logged vehicle steps, got {steps:,.0f}")
+        raise top.error("duration", f"expected duration x rates.controller_hz x (1 + targets) "
+                                    f"at most {MAX_VEHICLE_STEPS:,} logged vehicle steps, got "
+                                    f"{steps:,.0f}")
     targets = tuple(
         _target(_Table(file, f"targets[{i}]", t), lane, road_length)
         for i, t in enumerate(targets_raw)
@@ -326,8 +329,8 @@ def _name(top: _Table, default: str) -> str:
         ch in "/\\" or not ch.isprintable() for ch in name)
     if bad:
         shown = name if len(name) <= 40 else f"{name[:40]}... ({len(name)} characters)"
-        raise top.error("name", f"a name of 1-{MAX_NAME_LENGTH} printable characters without "
-                                f"/ or \\ (it names the run folder), got {shown!r}")
+        raise top.error("name", f"expected a name of 1-{MAX_NAME_LENGTH} printable characters "
+                                f"without / or \\ (it names the run folder), got {shown!r}")
     return name
 
 
@@ -353,7 +356,7 @@ def _segments(road: _Table) -> tuple[Segment, ...]:
     raw = road.array("segments")
     assert raw is not None
     if not raw or len(raw) > MAX_SEGMENTS:
-        raise road.error("segments", f"1 to {MAX_SEGMENTS} segments, got {len(raw)}")
+        raise road.error("segments", f"expected 1 to {MAX_SEGMENTS} segments, got {len(raw)}")
     out = []
     curvature_check = (lambda v: abs(v) <= 0.2, "a curvature |k| <= 0.2 1/m (negative = right)")
     for i, item in enumerate(raw):
@@ -378,7 +381,7 @@ def _segments(road: _Table) -> tuple[Segment, ...]:
 def _target(t: _Table, lane: Callable[[_Table, str], int], road_length: float) -> TargetSpec:
     tid = t.string("id")
     if not 1 <= len(tid) <= MAX_NAME_LENGTH:
-        raise t.error("id", f"an id of 1-{MAX_NAME_LENGTH} characters, got {len(tid)}")
+        raise t.error("id", f"expected an id of 1-{MAX_NAME_LENGTH} characters, got {len(tid)}")
     target_lane = lane(t, "lane")
     s0 = t.number("s0", None, lambda v: 0.0 <= v <= road_length,
                   f"a station on the road, in [0, {road_length:g}] m")
@@ -395,7 +398,8 @@ def _target(t: _Table, lane: Callable[[_Table, str], int], road_length: float) -
         if len(times) != len(speeds) or not times:
             raise p.error("speeds_kmh", f"as many entries as times ({len(times)}), non-empty")
         if len(times) > MAX_PROFILE_POINTS:
-            raise p.error("times", f"at most {MAX_PROFILE_POINTS} points, got {len(times)}")
+            raise p.error("times",
+                          f"expected at most {MAX_PROFILE_POINTS} points, got {len(times)}")
         if any(b <= a for a, b in itertools.pairwise(times)):
             raise p.error("times", "strictly increasing times")
         if any(not 0.0 <= v <= 250.0 for v in speeds):
@@ -405,7 +409,8 @@ def _target(t: _Table, lane: Callable[[_Table, str], int], road_length: float) -
     changes = []
     changes_raw = t.array("lane_changes", required=False) or []
     if len(changes_raw) > MAX_LANE_CHANGES:
-        raise t.error("lane_changes", f"at most {MAX_LANE_CHANGES}, got {len(changes_raw)}")
+        raise t.error("lane_changes",
+                      f"expected at most {MAX_LANE_CHANGES}, got {len(changes_raw)}")
     for j, item in enumerate(changes_raw):
         c = _Table(t.file, f"{t.key('lane_changes')}[{j}]", item)
         to_lane = lane(c, "to_lane")

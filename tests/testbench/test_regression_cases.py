@@ -1,0 +1,47 @@
+"""The twelve regression cases (tests/testbench/regression_cases/README.md) in closed loop:
+both planners, both drivers, FMU vehicle, full length. None may collide, leave the road or
+lose control (the monitors end such a run with its own status)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from testbench import scenario as scenarios
+from testbench.run import execute
+from vehicle.factory import make_vehicle
+
+CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
+# Still failing on this branch, for a reason outside the driver (see the README section
+# "Reliability"): the proposed planner changes lanes in front of a truck closing in from
+# behind at 10.6 m/s, 32 m back, which rear-ends the ego.
+PLANNER_DEPENDENT = {("case_022", "proposed")}
+
+
+def _params():
+    for case in CASES:
+        for planner in ("proposed", "baseline"):
+            for controller in ("pure-pursuit", "stanley"):
+                marks = [pytest.mark.xfail(reason="needs the planner branch: lane change in "
+                                                  "front of a faster truck", strict=True)] if (
+                    (case.stem, planner) in PLANNER_DEPENDENT) else []
+                yield pytest.param(case, planner, controller, marks=marks,
+                                   id=f"{case.stem}-{planner}-{controller}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("case", "planner", "controller"), _params())
+def test_regression_case_is_survived(case, planner, controller, tmp_path):
+    scenario = scenarios.load(str(case))
+    vehicle = make_vehicle("twotrack-fmu", None)
+    try:
+        outcome = execute(scenario, planner, vehicle, "twotrack-fmu", controller, tmp_path)
+    finally:
+        vehicle.close()
+    m = outcome.metrics
+    assert outcome.status == "completed", outcome.message
+    assert m["collisions"] == 0 and m["off_road"] == 0 and m["loss_of_control"] == 0
+    assert m["sim_time_s"] == pytest.approx(scenario.duration)
+    assert m["min_gap_m"] > 0.3
+    assert m["road_edge_excess_max_m"] < 0.0  # the footprint stayed on the road
