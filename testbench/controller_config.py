@@ -148,12 +148,14 @@ class MinimalRiskConfig:
     It starts when at least ``trigger_time`` of the last ``window`` seconds of planning
     cycles were ``blocked`` or ``fallback`` and ends after ``release_time`` of consecutive
     ``ok`` cycles; meanwhile the ego decelerates at ``decel`` (gap keeping may ask for more)
-    and, with ``hold_lane``, the driver holds the lane it was in when the braking started.
+    and, with ``hold_lane``, the driver holds a lane chosen when the braking starts (see
+    :mod:`testbench.minimal_risk`).
     The braking pauses while a target closes in from behind (``GapConfig.rear_ttc``).
     """
 
     enabled: bool = True
     hold_lane: bool = True
+    lane_preview: float = 1.0  # [s] the held lane is chosen where the ego will be then
     trigger_time: float = 0.6  # [s]
     window: float = 1.0  # [s]
     release_time: float = 1.0  # [s]
@@ -161,7 +163,7 @@ class MinimalRiskConfig:
 
     def __post_init__(self) -> None:
         check_ranges(self, {"window": 60.0, "release_time": 60.0, "decel": 3.0},
-                     {"trigger_time": 60.0})
+                     {"trigger_time": 60.0, "lane_preview": 10.0})
         if self.trigger_time > self.window:
             raise FieldError("trigger_time", f"expected at most window ({self.window:g} s), "
                                              f"got {self.trigger_time!r}")

@@ -30,6 +30,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
@@ -177,10 +178,16 @@ class CoSimulation:
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
                 error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
+                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width)
                 if k % plan_every == 0:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
-                    minimal_risk.update(plan.status, l, lanes)
+                    heading = out.yaw - road.pose_at(s)[2]
+                    minimal_risk.update(
+                        plan.status, l, out.vx * math.sin(heading) + out.vy * math.cos(heading),
+                        lanes, partial(closing_from_behind, self.config.gap, ego_lon,
+                                       ego_half_length=0.5 * ego_length,
+                                       targets=traffic.targets))
                     tracked = (_lane_path(road, s, minimal_risk.lane_l, out.vx,
                                           self.config.path_resolution)
                                if minimal_risk.holds_lane else
@@ -188,9 +195,8 @@ class CoSimulation:
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
-                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width)
-                rear_threat = closing_from_behind(self.config.gap, s, l, ego_lon,
-                                                  0.5 * ego_length, traffic.targets)
+                rear_threat = closing_from_behind(self.config.gap, ego_lon, l, 0.5 * ego_length,
+                                                  traffic.targets)
                 leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat)
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)

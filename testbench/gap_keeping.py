@@ -53,14 +53,15 @@ class EgoLongitudinal:
     half_width: float
 
 
-def closing_from_behind(config: GapConfig, ego_s: float, ego_l: float, ego: EgoLongitudinal,
+def closing_from_behind(config: GapConfig, ego: EgoLongitudinal, ego_l: float,
                         ego_half_length: float, targets: list[Target]) -> bool:
-    """True when a target behind the ego, laterally overlapping it (two half widths plus
-    ``lateral_overlap``), closes in with a time to collision below ``rear_ttc``."""
+    """True when a target behind the ego (at lateral offset ``ego_l``), laterally overlapping
+    it (two half widths plus ``lateral_overlap``), closes in with a time to collision below
+    ``rear_ttc``."""
     for target in targets:
-        if target.s >= ego_s:
+        if target.s >= ego.s:
             continue
-        gap = ego_s - target.s - ego_half_length - 0.5 * target.spec.length
+        gap = ego.s - target.s - ego_half_length - 0.5 * target.spec.length
         closing = target.vs - ego.speed
         overlap = abs(target.l - ego_l) <= (0.5 * target.spec.width + ego.half_width
                                              + config.lateral_overlap)

@@ -81,12 +81,26 @@ def test_minimal_risk_triggers_on_flicker_and_releases_after_ok_plans():
     pattern = [PlanStatus.OK, PlanStatus.BLOCKED, PlanStatus.FALLBACK] * 3
     actives = []
     for status in pattern:
-        mrm.update(status, 0.3, lanes)
+        mrm.update(status, 0.3, 0.0, lanes, lambda lane_l: False)
         actives.append(mrm.active)
     # 6 of the last 9 cycles (0.6 s of 1 s) were not ok at the 9th cycle
     assert actives.index(True) == 8
     assert mrm.lane_l == 0.0 and mrm.decel(rear_threat=False) == 2.0
     assert mrm.decel(rear_threat=True) == 0.0
     for i in range(10):
-        mrm.update(PlanStatus.OK, 0.3, lanes)
+        mrm.update(PlanStatus.OK, 0.3, 0.0, lanes, lambda lane_l: False)
         assert mrm.active == (i < 9)
+
+
+def test_minimal_risk_holds_the_lane_ahead_of_a_lane_change_unless_threatened():
+    lanes = LaneLayout.uniform(3, 3.5, 0)
+
+    def start(l_rate, threatened):
+        mrm = MinimalRisk(MinimalRiskConfig(), cycle_time=0.1)
+        for _ in range(6):
+            mrm.update(PlanStatus.BLOCKED, 1.5, l_rate, lanes, threatened)
+        return mrm.lane_l
+
+    assert start(0.0, lambda c: False) == 0.0  # at 1.5 m, standing: lane 0
+    assert start(2.0, lambda c: False) == 3.5  # 1 s on at 3.5 m: lane 1, not reversed
+    assert start(2.0, lambda c: c == 3.5) == 0.0  # lane 1 has a car closing from behind

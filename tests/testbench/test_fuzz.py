@@ -1,0 +1,86 @@
+"""The fuzz generator's survivability (rules and reference driver) and a CI-sized campaign."""
+
+from __future__ import annotations
+
+import csv
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from testbench.cli import main
+from testbench.fuzz.generator import KINDS, FuzzSettings, generate, reference_min_gap
+from testbench.scenario import parse
+
+SETTINGS = FuzzSettings()
+
+
+def test_generation_is_deterministic_per_seed_and_index():
+    assert generate(7, 3).text == generate(7, 3).text
+    assert generate(7, 3).text != generate(7, 4).text
+    assert generate(7, 3).text != generate(8, 3).text
+
+
+def test_generated_scenarios_follow_the_survivability_rules():
+    kinds = set()
+    for index in range(25):
+        generated = generate(5, index)
+        data = tomllib.loads(generated.text)
+        sc = parse(data, Path("f.toml"))
+        kinds.add(generated.kind)
+        assert generated.reference_min_gap >= SETTINGS.min_gap
+        assert len(sc.targets) <= SETTINGS.max_targets
+        assert 60.0 / 3.6 <= sc.ego.set_speed <= 130.0 / 3.6
+        assert all(abs(seg.k0) <= 1 / 400 and abs(seg.k1) <= 1 / 400 for seg in sc.segments)
+        for t in sc.targets:
+            if t.lane == sc.ego.lane:
+                assert t.s0 > sc.ego.s0  # nothing behind the ego in its lane
+            for change in t.lane_changes:
+                if change.to_lane == sc.ego.lane:
+                    assert t.s0 > sc.ego.s0
+                    assert change.trigger.gap_below >= 2.0 * sc.ego.set_speed - 1e-6
+                else:  # never across the ego's lane
+                    assert (t.lane - sc.ego.lane) * (change.to_lane - sc.ego.lane) > 0
+    assert kinds == set(KINDS)
+
+
+STOPPED_AHEAD = """
+duration = 15.0
+[road]
+lanes = 2
+segments = [{ type = "straight", length = 1000.0 }]
+[ego]
+lane = 0
+s0 = 50.0
+speed_kmh = 100.0
+[[targets]]
+id = "stopped"
+lane = 0
+s0 = 130.0
+speed_kmh = 0.0
+"""
+
+
+def test_the_reference_driver_rejects_a_car_it_cannot_stop_for():
+    # 27.8 m/s needs 96 m at 4 m/s²; the stopped car's rear is 80 - 4.9 = 75 m ahead
+    sc = parse(tomllib.loads(STOPPED_AHEAD), Path("s.toml"))
+    assert reference_min_gap(sc, SETTINGS) < 0.0
+    far = parse(tomllib.loads(STOPPED_AHEAD.replace("s0 = 130.0", "s0 = 400.0")),
+                Path("s.toml"))
+    assert reference_min_gap(far, SETTINGS) > SETTINGS.min_gap
+
+
+@pytest.mark.slow
+def test_ci_campaign_has_no_collision_departure_or_crash(tmp_path, capsys):
+    out = tmp_path / "fuzz"
+    code = main(["fuzz", "20", "--seed", "11", "--duration", "8", "--out", str(out)])
+    printed = capsys.readouterr().out
+    with (out / "results.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 80  # 20 scenarios x 2 planners x 2 drivers
+    bad = [(r["scenario"], r["planner"], r["controller"], r["status"], r["message"])
+           for r in rows if r["status"] != "completed"]
+    assert bad == []
+    assert code == 0
+    assert "all                        completed 80" in printed
+    assert len(list((out / "scenarios").glob("*.toml"))) == 20
