@@ -48,7 +48,7 @@ REQUIRED_METRICS: tuple[str, ...] = (
     "plan_time_p95_s", "plan_time_total_s", "plan_cycles", "min_gap_m", "collisions",
     "sim_time_s", "wall_time_s",
 )
-RUN_STATUSES = ("completed", "collision", "aborted")
+RUN_STATUSES = ("completed", "collision", "off_road", "loss_of_control", "aborted")
 
 _SNAPSHOT_ARRAYS = (
     "grid_s", "grid_l", "occupied", "rough_s", "rough_l", "corridor_s", "corridor_lmin",

@@ -13,10 +13,11 @@ from testbench.run import execute
 from vehicle.factory import make_vehicle
 
 CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
-# Still failing on this branch, for a reason outside the driver (see the README section
+# Not yet good enough on this branch, for a reason outside the driver (README section
 # "Reliability"): the proposed planner changes lanes in front of a truck closing in from
-# behind at 10.6 m/s, 32 m back, which rear-ends the ego.
-PLANNER_DEPENDENT = {("case_022", "proposed")}
+# behind; with pure pursuit the ego escapes it with 0.19 m to spare and a corner 0.08 m past
+# the road edge.
+PLANNER_DEPENDENT = {("case_022", "proposed", "pure-pursuit")}
 
 
 def _params():
@@ -25,7 +26,7 @@ def _params():
             for controller in ("pure-pursuit", "stanley"):
                 marks = [pytest.mark.xfail(reason="needs the planner branch: lane change in "
                                                   "front of a faster truck", strict=True)] if (
-                    (case.stem, planner) in PLANNER_DEPENDENT) else []
+                    (case.stem, planner, controller) in PLANNER_DEPENDENT) else []
                 yield pytest.param(case, planner, controller, marks=marks,
                                    id=f"{case.stem}-{planner}-{controller}")
 
