@@ -32,7 +32,7 @@ def _params():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("case", "planner", "controller"), _params())
+@pytest.mark.parametrize(("case", "planner", "controller"), list(_params()))
 def test_regression_case_is_survived(case, planner, controller, tmp_path):
     scenario = scenarios.load(str(case))
     vehicle = make_vehicle("twotrack-fmu", None)
