@@ -14,14 +14,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
 from testbench.planners import PLANNERS
 from testbench.scenario import Scenario
-from vehicle.factory import make_vehicle
-from vehicle.fmu_check import check_fmu
-from vehicle.fmu_map import load_mapping
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 PROGRESS_INTERVAL = 2.0  # [s] wall time between progress lines on stderr
@@ -54,6 +50,7 @@ def _progress(label: str) -> Callable[[float, float], None]:
 def _run_one(scenario: Scenario, planner: str, vehicle_kind: str, fmu_map: Path | None,
              controller: str, out_dir: Path) -> str:
     from testbench.run import execute
+    from vehicle.factory import make_vehicle  # FMPy is loaded only for a run
 
     vehicle = make_vehicle(vehicle_kind, fmu_map)
     try:
@@ -198,6 +195,10 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
 
 def cmd_fmu(args: argparse.Namespace) -> int:
     """Build the bundled FMU, or check an FMU against the vehicle interface."""
+    from fmus.build import build_fmu
+    from vehicle.fmu_check import check_fmu
+    from vehicle.fmu_map import load_mapping
+
     if args.fmu_command == "build":
         path = build_fmu(force=args.force)
         print(path)
