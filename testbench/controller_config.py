@@ -116,7 +116,9 @@ class GapConfig:
     is in the ego's path when, at the station where the ego would reach it, its footprint
     (now, or ``lateral_prediction_time`` ahead at its lateral speed) overlaps the planned
     path's offset (the path's end offset beyond its end) within the two half widths plus
-    ``lateral_overlap``. A target once in the path stays a leader until it is clear by
+    ``lateral_overlap``; it is followed once the path runs into it or falling in behind it
+    at ``engage_headway`` would take ``engage_decel`` of braking. A target once followed
+    stays a leader until it is clear by
     ``release_margin`` more, and for at least ``hold_time`` (hysteresis); the planner's stop
     point likewise stays for ``hold_time`` after the last stop request. Braking for a stop
     point no target explains, and minimal-risk braking, pause while a target behind in the
@@ -133,12 +135,15 @@ class GapConfig:
     reaction_time: float = 1.0  # [s] in the look-ahead distance
     lateral_prediction_time: float = 2.0  # [s] a lane-changing target's offset this far ahead
     rear_ttc: float = 5.0  # [s] no braking without a threat ahead while one closes from behind
+    engage_headway: float = 0.8  # [s] a target in the path is followed once reaching ...
+    engage_decel: float = 1.5  # [m/s²] ... this headway behind it takes this much braking
 
     def __post_init__(self) -> None:
         check_ranges(self, {"max_accel": 10.0, "comfort_decel": 10.0},
                      {"time_headway": 10.0, "min_gap": 100.0, "lateral_overlap": 10.0,
                       "release_margin": 10.0, "hold_time": 60.0, "reaction_time": 10.0,
-                      "lateral_prediction_time": 10.0, "rear_ttc": 60.0})
+                      "lateral_prediction_time": 10.0, "rear_ttc": 60.0,
+                      "engage_headway": 10.0, "engage_decel": 15.0})
 
 
 @dataclass(frozen=True)

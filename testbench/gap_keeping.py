@@ -14,6 +14,15 @@ follows the path's extension) within the two half widths plus ``lateral_overlap`
 offset is taken now and ``lateral_prediction_time`` ahead at its lateral speed, so a target
 entering the path counts before it arrives.
 
+A target in the path becomes a leader when the planned path runs into it (the meeting
+station lies within the plan), or when waiting longer would take more than
+``engage_decel`` of constant braking to fall in behind it at ``min_gap + v_target *
+engage_headway`` (:meth:`LeaderSelector.required_decel`). Until then the planner may still
+pass it: an IDM leader from the far end of the stopping distance would slow the ego behind
+every slower car long before the planner's lane change (in the paper's scenario 1 the
+planners pull out about 45 m behind the target, closing at 5.6 m/s; the engagement comes at
+36 m).
+
 Hysteresis (:class:`testbench.controller_config.GapConfig`): a target once in the path stays
 a leader while its overlap test passes with ``release_margin`` more clearance, and for at
 least ``hold_time`` after it last passed the strict test.
@@ -33,6 +42,7 @@ blocked and ok does not switch the brake on and off.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,9 +96,10 @@ class LeaderSelector:
                 + speed * c.time_headway)
 
     def _clearance(self, plan: Plan, target: Target, ego: EgoLongitudinal, gap: float
-                   ) -> float:
+                   ) -> tuple[float, float]:
         """Lateral clearance [m] between the target's footprint and the ego on the path at
-        the meeting station (negative when they overlap); the smaller of now and predicted."""
+        the meeting station (negative when they overlap; the smaller of now and predicted),
+        and that station."""
         closing = ego.speed - target.vs
         meet_time = max(gap, 0.0) / closing if closing > 0.0 else 0.0
         meet = target.s + target.vs * meet_time
@@ -98,7 +109,17 @@ class LeaderSelector:
         half = 0.5 * target.spec.width + ego.half_width
         now = abs(target.l - l_path) - half
         predicted = abs(target.l + target.vl * ahead - l_path) - half
-        return min(now, predicted)
+        return min(now, predicted), meet
+
+    def required_decel(self, gap: float, speed: float, leader_speed: float) -> float:
+        """Constant deceleration [m/s²] that brings the ego down to ``leader_speed`` at the
+        engagement gap ``min_gap + leader_speed * engage_headway`` behind the leader."""
+        c = self.config
+        room = gap - c.min_gap - leader_speed * c.engage_headway
+        closing = speed - leader_speed
+        if closing <= 0.0:
+            return 0.0 if room > 0.0 else math.inf
+        return closing * closing / (2.0 * room) if room > 0.0 else math.inf
 
     def _explain_stop(self, stop_s: float, targets: list[Target], ego: EgoLongitudinal
                       ) -> list[str]:
@@ -138,8 +159,10 @@ class LeaderSelector:
                 continue
             if gap > reach:
                 continue
-            clearance = self._clearance(plan, target, ego, gap)
-            if clearance <= c.lateral_overlap:
+            clearance, meet = self._clearance(plan, target, ego, gap)
+            needed = meet <= plan.path.s[-1] or self.required_decel(
+                gap, ego.speed, target.vs) >= c.engage_decel
+            if clearance <= c.lateral_overlap and (needed or tid in self._last_in_path):
                 self._last_in_path[tid] = t
             elif tid not in self._last_in_path:
                 continue

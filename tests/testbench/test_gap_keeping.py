@@ -33,20 +33,25 @@ def test_look_ahead_is_the_comfortable_stopping_distance():
     assert LeaderSelector(CFG).look_ahead(30.0) == pytest.approx(260.0)
 
 
-def test_a_target_beyond_the_plans_end_is_a_leader():
-    # case 417: the planned path ends at 50 m, the slower car is 120 m ahead in the lane
-    target = _target(120.0)
-    leaders = LeaderSelector(CFG).leaders(0.0, _plan(), [target], EGO)
-    assert len(leaders) == 1
-    assert leaders[0].gap == pytest.approx(120.0 - 2.1 - 2.45)
-    assert leaders[0].speed == pytest.approx(20.0)
-    # beyond the stopping distance it is not (yet) considered
-    assert LeaderSelector(CFG).leaders(0.0, _plan(), [_target(300.0)], EGO) == []
+def test_a_target_beyond_the_plans_end_is_a_leader_once_braking_for_it_is_due():
+    # case 417: the planned path ends at 50 m, the slower car (20 m/s, ego 30 m/s) is ahead
+    # in the lane. Falling in 5 + 20 x 0.8 = 21 m behind it takes 10² / (2 (gap - 21)):
+    selector = LeaderSelector(CFG)
+    assert selector.required_decel(35.45, 30.0, 20.0) == pytest.approx(100 / 28.9)
+    leaders = selector.leaders(0.0, _plan(), [_target(40.0)], EGO)  # 3.46 m/s² > 1.5
+    assert [(ld.gap, ld.speed) for ld in leaders] == [(pytest.approx(35.45), pytest.approx(20))]
+    # 120 m ahead: 0.53 m/s² would do, the planner may still pass it
+    assert LeaderSelector(CFG).leaders(0.0, _plan(), [_target(120.0)], EGO) == []
+    # unless the planned path runs into it (the meeting station, 120 + 20 x 11.5 = 350 m,
+    # lies within a 400 m plan)
+    assert len(LeaderSelector(CFG).leaders(0.0, _plan(400.0), [_target(120.0)], EGO)) == 1
+    # beyond the stopping distance it is not considered, whatever the plan
+    assert LeaderSelector(CFG).leaders(0.0, _plan(900.0), [_target(300.0)], EGO) == []
 
 
 def test_hysteresis_keeps_a_leader_that_drifts_out_for_the_hold_time():
     selector = LeaderSelector(CFG)
-    target = _target(60.0)
+    target = _target(50.0)  # braking due: 2.04 m/s²
     plan = _plan()
 
     def at(t: float, l: float) -> int:
@@ -62,7 +67,7 @@ def test_hysteresis_keeps_a_leader_that_drifts_out_for_the_hold_time():
 
 
 def test_a_lane_changing_target_counts_before_it_arrives():
-    target = _target(60.0, lane=1)
+    target = _target(50.0, lane=1)
     target.vl = -1.0  # moving towards the ego's lane at 1 m/s
     # 2 s ahead: l = 3.5 - 2 = 1.5, clearance 1.5 - 1.884 < 0
     assert len(LeaderSelector(CFG).leaders(0.0, _plan(), [target], EGO)) == 1
