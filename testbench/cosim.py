@@ -37,7 +37,14 @@ from scipy.interpolate import CubicHermiteSpline
 
 from planner.interface import Planner
 from planner.obstacles import obstacle_rows
-from planner.records import EgoFrenetState, FloatArray, LaneLayout, Plan, PlanningInput
+from planner.records import (
+    EgoFrenetState,
+    FloatArray,
+    LaneLayout,
+    Plan,
+    PlanningInput,
+    RefinedPath,
+)
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
 from testbench.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
@@ -109,14 +116,13 @@ def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
     return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
 
 
-def _lane_path(road: Road, s: float, lane_l: float, speed: float, resolution: float
-               ) -> TrackedPath:
+def _lane_path(s: float, lane_l: float, speed: float, resolution: float) -> RefinedPath:
     """The centre line of the lane at offset ``lane_l`` from just behind the ego to 8 s of
     travel (at least 100 m) ahead: what the driver follows during minimal-risk braking."""
     stations = np.arange(s - 5.0, s + max(100.0, 8.0 * speed), resolution)
     zeros = np.zeros_like(stations)
-    return TrackedPath(road.path_to_cartesian(stations, np.full_like(stations, lane_l), zeros,
-                                              zeros))
+    return RefinedPath(stations, np.full_like(stations, lane_l), zeros, zeros.copy(),
+                       zeros.copy())
 
 
 class CoSimulation:
@@ -162,6 +168,7 @@ class CoSimulation:
         wall0 = time.perf_counter()
         plan: Plan | None = None
         tracked: TrackedPath | None = None
+        held: RefinedPath | None = None  # the lane held during minimal-risk braking
         try:
             rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane)
@@ -188,16 +195,19 @@ class CoSimulation:
                         lanes, partial(closing_from_behind, self.config.gap, ego_lon,
                                        ego_half_length=0.5 * ego_length,
                                        targets=traffic.targets))
-                    tracked = (_lane_path(road, s, minimal_risk.lane_l, out.vx,
-                                          self.config.path_resolution)
-                               if minimal_risk.holds_lane else
+                    held = (_lane_path(s, minimal_risk.lane_l, out.vx,
+                                       self.config.path_resolution)
+                            if minimal_risk.holds_lane else None)
+                    tracked = (TrackedPath(road.path_to_cartesian(held.s, held.l, held.dl,
+                                                                  held.ddl))
+                               if held is not None else
                                _resampled_path(road, plan, self.config.path_resolution))
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
                 rear_threat = closing_from_behind(self.config.gap, ego_lon, l, 0.5 * ego_length,
                                                   traffic.targets)
-                leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat)
+                leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat, held)
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)
                 accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders,

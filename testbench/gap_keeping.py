@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.records import Plan
+from planner.records import Plan, RefinedPath
 from testbench.controller_config import GapConfig
 from testbench.speed_control import Leader
 from testbench.traffic import Target
@@ -95,7 +95,7 @@ class LeaderSelector:
         return (speed * c.reaction_time + speed * speed / (2.0 * c.comfort_decel) + c.min_gap
                 + speed * c.time_headway)
 
-    def _clearance(self, plan: Plan, target: Target, ego: EgoLongitudinal, gap: float
+    def _clearance(self, path: RefinedPath, target: Target, ego: EgoLongitudinal, gap: float
                    ) -> tuple[float, float]:
         """Lateral clearance [m] between the target's footprint and the ego on the path at
         the meeting station (negative when they overlap; the smaller of now and predicted),
@@ -103,7 +103,6 @@ class LeaderSelector:
         closing = ego.speed - target.vs
         meet_time = max(gap, 0.0) / closing if closing > 0.0 else 0.0
         meet = target.s + target.vs * meet_time
-        path = plan.path
         l_path = float(np.interp(meet, path.s, path.l))  # end offset held past the end
         ahead = min(meet_time, self.config.lateral_prediction_time)
         half = 0.5 * target.spec.width + ego.half_width
@@ -131,9 +130,12 @@ class LeaderSelector:
                 <= 0.5 * target.spec.length + window]
 
     def leaders(self, t: float, plan: Plan, targets: list[Target], ego: EgoLongitudinal,
-                rear_threat: bool = False) -> list[Leader]:
+                rear_threat: bool = False, followed: RefinedPath | None = None
+                ) -> list[Leader]:
         """Every obstacle the ego must keep a gap to at time ``t`` (``rear_threat``: a target
-        closes in from behind, see :func:`closing_from_behind`)."""
+        closes in from behind, see :func:`closing_from_behind`). ``followed`` is the path the
+        driver follows when it is not the plan's (minimal-risk lane hold)."""
+        path = plan.path if followed is None else followed
         c = self.config
         out: list[Leader] = []
         if plan.stop_request and plan.stop_s is not None:
@@ -159,8 +161,8 @@ class LeaderSelector:
                 continue
             if gap > reach:
                 continue
-            clearance, meet = self._clearance(plan, target, ego, gap)
-            needed = meet <= plan.path.s[-1] or self.required_decel(
+            clearance, meet = self._clearance(path, target, ego, gap)
+            needed = meet <= path.s[-1] or self.required_decel(
                 gap, ego.speed, target.vs) >= c.engage_decel
             if clearance <= c.lateral_overlap and (needed or tid in self._last_in_path):
                 self._last_in_path[tid] = t
