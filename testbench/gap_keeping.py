@@ -157,8 +157,7 @@ class LeaderSelector:
                 continue
             gap = target.s - ego.s - ego.front - 0.5 * target.spec.length
             if tid in self._blocking and gap > 0.0:
-                out.append(Leader(gap, target.vs, c.comfort_decel))
-                continue
+                out.append(Leader(gap, target.vs, c.comfort_decel))  # and maybe in the path
             if gap > reach:
                 continue
             clearance, meet = self._clearance(path, target, ego, gap)
