@@ -137,13 +137,16 @@ class GapConfig:
     rear_ttc: float = 5.0  # [s] no braking without a threat ahead while one closes from behind
     engage_headway: float = 0.8  # [s] a target in the path is followed once reaching ...
     engage_decel: float = 1.5  # [m/s²] ... this headway behind it takes this much braking
+    committed_overlap: float = 1.5  # [m] a target overlapping the ego this much ...
+    committed_decel: float = 3.0  # [m/s²] ... is followed once falling in takes this much
 
     def __post_init__(self) -> None:
         check_ranges(self, {"max_accel": 10.0, "comfort_decel": 10.0},
                      {"time_headway": 10.0, "min_gap": 100.0, "lateral_overlap": 10.0,
                       "release_margin": 10.0, "hold_time": 60.0, "reaction_time": 10.0,
                       "lateral_prediction_time": 10.0, "rear_ttc": 60.0,
-                      "engage_headway": 10.0, "engage_decel": 15.0})
+                      "engage_headway": 10.0, "engage_decel": 15.0,
+                      "committed_overlap": 5.0, "committed_decel": 15.0})
 
 
 @dataclass(frozen=True)

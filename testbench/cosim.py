@@ -185,7 +185,7 @@ class CoSimulation:
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
                 error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
-                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width)
+                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width, l)
                 if k % plan_every == 0:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)

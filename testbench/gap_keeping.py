@@ -12,7 +12,11 @@ the current speeds; its current station if it is not slower), its footprint over
 planned path's lateral offset there (the end offset beyond the path's end, where the driver
 follows the path's extension) within the two half widths plus ``lateral_overlap``. Its
 offset is taken now and ``lateral_prediction_time`` ahead at its lateral speed, so a target
-entering the path counts before it arrives.
+entering the path counts before it arrives. A target that the ego's own footprint overlaps
+laterally by more than ``committed_overlap`` becomes a leader too once falling in behind it
+would take ``committed_decel`` (below), whatever the plan says: the ego has not left that
+lane yet, and a planned lane change may still fail (a car stopped in the lane, a blocked
+plan a second later).
 
 A target in the path becomes a leader when the planned path runs into it (the meeting
 station lies within the plan), or when waiting longer would take more than
@@ -20,8 +24,8 @@ station lies within the plan), or when waiting longer would take more than
 engage_headway`` (:meth:`LeaderSelector.required_decel`). Until then the planner may still
 pass it: an IDM leader from the far end of the stopping distance would slow the ego behind
 every slower car long before the planner's lane change (in the paper's scenario 1 the
-planners pull out about 45 m behind the target, closing at 5.6 m/s; the engagement comes at
-36 m).
+planners pull out about 40-50 m behind the target, closing at 5.6 m/s; the engagement comes
+at 36 m). Every leader's braking is bounded by :meth:`LeaderSelector.braking_bound`.
 
 Hysteresis (:class:`testbench.controller_config.GapConfig`): a target once in the path stays
 a leader while its overlap test passes with ``release_margin`` more clearance, and for at
@@ -55,12 +59,14 @@ from testbench.traffic import Target
 
 @dataclass(frozen=True)
 class EgoLongitudinal:
-    """What gap keeping needs of the ego: station, speed, bumper offset and half width."""
+    """What gap keeping needs of the ego: station, speed, bumper offset, half width and
+    lateral offset."""
 
     s: float
     speed: float
     front: float
     half_width: float
+    l: float = 0.0
 
 
 def closing_from_behind(config: GapConfig, ego: EgoLongitudinal, ego_l: float,
@@ -161,9 +167,15 @@ class LeaderSelector:
             if gap > reach:
                 continue
             clearance, meet = self._clearance(path, target, ego, gap)
-            needed = meet <= path.s[-1] or self.required_decel(
-                gap, ego.speed, target.vs) >= c.engage_decel
-            if clearance <= c.lateral_overlap and (needed or tid in self._last_in_path):
+            required = self.required_decel(gap, ego.speed, target.vs)
+            # still in the target's lane: the lane change the plan may promise is not made yet
+            in_lane = (abs(target.l - ego.l) - 0.5 * target.spec.width - ego.half_width
+                       + c.committed_overlap)
+            engage = (clearance <= c.lateral_overlap
+                      and (required >= c.engage_decel or meet <= path.s[-1])) or (
+                in_lane <= c.lateral_overlap and required >= c.committed_decel)
+            clearance = min(clearance, in_lane)
+            if engage or (clearance <= c.lateral_overlap and tid in self._last_in_path):
                 self._last_in_path[tid] = t
             elif tid not in self._last_in_path:
                 continue
@@ -171,5 +183,16 @@ class LeaderSelector:
                   and t - self._last_in_path[tid] > c.hold_time):
                 del self._last_in_path[tid]
                 continue
-            out.append(Leader(gap, target.vs))
+            out.append(Leader(gap, target.vs, self.braking_bound(gap, ego.speed, target.vs)))
         return out
+
+    def braking_bound(self, gap: float, speed: float, leader_speed: float) -> float:
+        """The deepest braking [m/s²] a leader may ask for: 1.5 times what it takes to reach
+        its speed at ``min_gap`` behind it, and at least ``comfort_decel`` (the IDM alone
+        brakes far harder than needed when closing in at a moderate gap)."""
+        c = self.config
+        room = gap - c.min_gap
+        if room <= 0.0:
+            return math.inf
+        closing = max(speed - leader_speed, 0.0)
+        return max(c.comfort_decel, 1.5 * closing * closing / (2.0 * room))

@@ -13,20 +13,21 @@ from testbench.run import execute
 from vehicle.factory import make_vehicle
 
 CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
-# Not yet good enough on this branch, for a reason outside the driver (README section
-# "Reliability"): the proposed planner changes lanes in front of a truck closing in from
-# behind; with pure pursuit the ego escapes it with 0.19 m to spare and a corner 0.08 m past
-# the road edge.
-PLANNER_DEPENDENT = {("case_022", "proposed", "pure-pursuit")}
+# Still failing on this branch, for reasons outside the driver (README section
+# "Reliability"). 220: the baseline passes a braking car on the right and cuts back in (the
+# planner branch adds the "no passing on the right" rule). 074: the baseline starts a lane
+# change to pass a braking cut-in while a faster car approaches in the target lane, then is
+# blocked and brakes during the swerve (planner branch; the vehicle branch adds ABS).
+OTHER_BRANCHES = {("case_074", "baseline", "stanley"), ("case_220", "baseline", "pure-pursuit")}
 
 
 def _params():
     for case in CASES:
         for planner in ("proposed", "baseline"):
             for controller in ("pure-pursuit", "stanley"):
-                marks = [pytest.mark.xfail(reason="needs the planner branch: lane change in "
-                                                  "front of a faster truck", strict=True)] if (
-                    (case.stem, planner, controller) in PLANNER_DEPENDENT) else []
+                marks = [pytest.mark.xfail(reason="needs the planner and vehicle branches",
+                                           strict=True)] if (
+                    (case.stem, planner, controller) in OTHER_BRANCHES) else []
                 yield pytest.param(case, planner, controller, marks=marks,
                                    id=f"{case.stem}-{planner}-{controller}")
 
