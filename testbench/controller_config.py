@@ -164,8 +164,8 @@ class MinimalRiskConfig:
     enabled: bool = True
     hold_lane: bool = True
     lane_preview: float = 1.0  # [s] the held lane is chosen where the ego will be then
-    trigger_time: float = 0.6  # [s]
-    window: float = 1.0  # [s]
+    trigger_time: float = 2.5  # [s]
+    window: float = 3.0  # [s]
     release_time: float = 1.0  # [s]
     decel: float = 2.0  # [m/s²] comfortable (<= 3)
 

@@ -35,6 +35,7 @@ from functools import partial
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
+from planner.fallback import joined_to_ego
 from planner.interface import Planner
 from planner.obstacles import obstacle_rows
 from planner.records import (
@@ -116,13 +117,16 @@ def _resampled_path(road: Road, plan: Plan, resolution: float) -> TrackedPath:
     return TrackedPath(road.path_to_cartesian(s, l, dl, ddl))
 
 
-def _lane_path(s: float, lane_l: float, speed: float, resolution: float) -> RefinedPath:
+def _lane_path(ego: EgoFrenetState, lane_l: float, resolution: float) -> RefinedPath:
     """The centre line of the lane at offset ``lane_l`` from just behind the ego to 8 s of
-    travel (at least 100 m) ahead: what the driver follows during minimal-risk braking."""
-    stations = np.arange(s - 5.0, s + max(100.0, 8.0 * speed), resolution)
+    travel (at least 100 m) ahead, joined to the ego's (l, l') over 3 s of travel (at least
+    30 m; :func:`planner.fallback.joined_to_ego`): what the driver follows during
+    minimal-risk braking."""
+    stations = np.arange(ego.s - 5.0, ego.s + max(100.0, 8.0 * ego.speed), resolution)
     zeros = np.zeros_like(stations)
-    return RefinedPath(stations, np.full_like(stations, lane_l), zeros, zeros.copy(),
+    lane = RefinedPath(stations, np.full_like(stations, lane_l), zeros, zeros.copy(),
                        zeros.copy())
+    return joined_to_ego(lane, ego, max(30.0, 3.0 * ego.speed))
 
 
 class CoSimulation:
@@ -190,13 +194,15 @@ class CoSimulation:
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
                     heading = out.yaw - road.pose_at(s)[2]
+                    l_rate = out.vx * math.sin(heading) + out.vy * math.cos(heading)
                     minimal_risk.update(
-                        plan.status, l, out.vx * math.sin(heading) + out.vy * math.cos(heading),
+                        plan.status, l, l_rate,
                         lanes, partial(closing_from_behind, self.config.gap, ego_lon,
                                        ego_half_length=0.5 * ego_length,
                                        targets=traffic.targets))
-                    held = (_lane_path(s, minimal_risk.lane_l, out.vx,
-                                       self.config.path_resolution)
+                    held = (_lane_path(EgoFrenetState(s, l, l_rate / max(out.vx, 1.0), 0.0,
+                                                      max(out.vx, 0.0)),
+                                       minimal_risk.lane_l, self.config.path_resolution)
                             if minimal_risk.holds_lane else None)
                     tracked = (TrackedPath(road.path_to_cartesian(held.s, held.l, held.dl,
                                                                   held.ddl))

@@ -18,8 +18,7 @@ would take ``committed_decel`` (below), whatever the plan says: the ego has not 
 lane yet, and a planned lane change may still fail (a car stopped in the lane, a blocked
 plan a second later).
 
-A target in the path becomes a leader when the planned path runs into it (the meeting
-station lies within the plan), or when waiting longer would take more than
+A target in the path becomes a leader when waiting longer would take more than
 ``engage_decel`` of constant braking to fall in behind it at ``min_gap + v_target *
 engage_headway`` (:meth:`LeaderSelector.required_decel`). Until then the planner may still
 pass it: an IDM leader from the far end of the stopping distance would slow the ego behind
@@ -102,10 +101,9 @@ class LeaderSelector:
                 + speed * c.time_headway)
 
     def _clearance(self, path: RefinedPath, target: Target, ego: EgoLongitudinal, gap: float
-                   ) -> tuple[float, float]:
+                   ) -> float:
         """Lateral clearance [m] between the target's footprint and the ego on the path at
-        the meeting station (negative when they overlap; the smaller of now and predicted),
-        and that station."""
+        the meeting station (negative when they overlap; the smaller of now and predicted)."""
         closing = ego.speed - target.vs
         meet_time = max(gap, 0.0) / closing if closing > 0.0 else 0.0
         meet = target.s + target.vs * meet_time
@@ -114,7 +112,7 @@ class LeaderSelector:
         half = 0.5 * target.spec.width + ego.half_width
         now = abs(target.l - l_path) - half
         predicted = abs(target.l + target.vl * ahead - l_path) - half
-        return min(now, predicted), meet
+        return min(now, predicted)
 
     def required_decel(self, gap: float, speed: float, leader_speed: float) -> float:
         """Constant deceleration [m/s²] that brings the ego down to ``leader_speed`` at the
@@ -166,13 +164,12 @@ class LeaderSelector:
                 out.append(Leader(gap, target.vs, c.comfort_decel))  # and maybe in the path
             if gap > reach:
                 continue
-            clearance, meet = self._clearance(path, target, ego, gap)
+            clearance = self._clearance(path, target, ego, gap)
             required = self.required_decel(gap, ego.speed, target.vs)
             # still in the target's lane: the lane change the plan may promise is not made yet
             in_lane = (abs(target.l - ego.l) - 0.5 * target.spec.width - ego.half_width
                        + c.committed_overlap)
-            engage = (clearance <= c.lateral_overlap
-                      and (required >= c.engage_decel or meet <= path.s[-1])) or (
+            engage = (clearance <= c.lateral_overlap and required >= c.engage_decel) or (
                 in_lane <= c.lateral_overlap and required >= c.committed_decel)
             clearance = min(clearance, in_lane)
             if engage or (clearance <= c.lateral_overlap and tid in self._last_in_path):

@@ -4,8 +4,8 @@ The planner's status each cycle is ``ok``, ``fallback`` (its QP failed: the prev
 the lane centre) or ``blocked`` (no collision-free path: keep lane and stop before
 ``stop_s``). A planner that flickers between these from cycle to cycle is not driving the
 car in any meaningful sense, so :class:`MinimalRisk` requests a comfortable deceleration
-(``MinimalRiskConfig.decel``, at most 3 m/s²) once at least ``trigger_time`` of the last
-``window`` seconds of cycles were not ``ok``, and withdraws it after ``release_time`` of
+(``MinimalRiskConfig.decel``, at most 3 m/s²) once at least ``trigger_time`` (2.5 s) of the
+last ``window`` (3 s) seconds of cycles were not ``ok``, and withdraws it after ``release_time`` of
 consecutive ``ok`` cycles. Meanwhile the lateral driver holds the centre of one lane
 (``hold_lane``; otherwise it follows the planner's fallback path, which may be a lane change
 the last ok plan began): of the two lanes around where the ego will be ``lane_preview``

@@ -42,9 +42,8 @@ def test_a_target_beyond_the_plans_end_is_a_leader_once_braking_for_it_is_due():
     assert [(ld.gap, ld.speed) for ld in leaders] == [(pytest.approx(35.45), pytest.approx(20))]
     # 120 m ahead: 0.53 m/s² would do, the planner may still pass it
     assert LeaderSelector(CFG).leaders(0.0, _plan(), [_target(120.0)], EGO) == []
-    # unless the planned path runs into it (the meeting station, 120 + 20 x 11.5 = 350 m,
-    # lies within a 400 m plan)
-    assert len(LeaderSelector(CFG).leaders(0.0, _plan(400.0), [_target(120.0)], EGO)) == 1
+    # even when the planned path runs into it: the planner may still change its mind
+    assert LeaderSelector(CFG).leaders(0.0, _plan(400.0), [_target(120.0)], EGO) == []
     # beyond the stopping distance it is not considered, whatever the plan
     assert LeaderSelector(CFG).leaders(0.0, _plan(900.0), [_target(300.0)], EGO) == []
 

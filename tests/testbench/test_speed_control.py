@@ -78,13 +78,15 @@ def test_follows_a_slower_leader_at_the_idm_equilibrium_gap():
 def test_minimal_risk_triggers_on_flicker_and_releases_after_ok_plans():
     lanes = LaneLayout.uniform(2, 3.5, 0)
     mrm = MinimalRisk(MinimalRiskConfig(), cycle_time=0.1)
-    pattern = [PlanStatus.OK, PlanStatus.BLOCKED, PlanStatus.FALLBACK] * 3
+    ok, blocked, fallback = PlanStatus.OK, PlanStatus.BLOCKED, PlanStatus.FALLBACK
+    pattern = [ok, blocked, fallback, fallback, blocked, blocked] * 6
     actives = []
     for status in pattern:
         mrm.update(status, 0.3, 0.0, lanes, lambda lane_l: False)
         actives.append(mrm.active)
-    # 6 of the last 9 cycles (0.6 s of 1 s) were not ok at the 9th cycle
-    assert actives.index(True) == 8
+    # 2.5 s of the last 3 s (25 of 30 cycles) not ok: first at the 30th cycle (cycles
+    # 0, 6, ..., 24 were ok); one cycle earlier the last 29 held only 24
+    assert actives.index(True) == 29
     assert mrm.lane_l == 0.0 and mrm.decel(rear_threat=False) == 2.0
     assert mrm.decel(rear_threat=True) == 0.0
     for i in range(10):
@@ -97,7 +99,7 @@ def test_minimal_risk_holds_the_lane_ahead_of_a_lane_change_unless_threatened():
 
     def start(l_rate, threatened):
         mrm = MinimalRisk(MinimalRiskConfig(), cycle_time=0.1)
-        for _ in range(6):
+        for _ in range(25):
             mrm.update(PlanStatus.BLOCKED, 1.5, l_rate, lanes, threatened)
         return mrm.lane_l
 
