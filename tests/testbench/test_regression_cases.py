@@ -14,11 +14,10 @@ from vehicle.factory import make_vehicle
 
 CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
 # Still failing on this branch, for reasons outside the driver (README section
-# "Reliability"). 220: the baseline passes a braking car on the right and cuts back in (the
-# planner branch adds the "no passing on the right" rule). 074: the baseline starts a lane
-# change to pass a braking cut-in while a faster car approaches in the target lane, then is
-# blocked and brakes during the swerve (planner branch; the vehicle branch adds ABS).
-OTHER_BRANCHES = {("case_074", "baseline", "stanley"), ("case_220", "baseline", "pure-pursuit")}
+# "Reliability"): the baseline starts a lane change to pass a braking cut-in while a faster
+# car approaches in the target lane, is blocked, and brakes during the swerve; with Stanley
+# the car behind hits it. Needs the planner branch (and ABS from the vehicle branch).
+OTHER_BRANCHES = {("case_074", "baseline", "stanley")}
 
 
 def _params():
