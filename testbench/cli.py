@@ -14,15 +14,11 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from fmus.build import build_fmu
 from testbench import scenario as scenarios
 from testbench.driver import CONTROLLERS
 from testbench.planners import SHIPPED, folder_name, load_factory
 from testbench.profiles import load_profile, shipped_profiles, with_profile
 from testbench.scenario import Scenario
-from vehicle.factory import make_vehicle
-from vehicle.fmu_check import check_fmu
-from vehicle.fmu_map import load_mapping
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 PROGRESS_INTERVAL = 2.0  # [s] wall time between progress lines on stderr
@@ -55,6 +51,7 @@ def _progress(label: str) -> Callable[[float, float], None]:
 def _run_one(scenario: Scenario, planner: str, vehicle_kind: str | None, fmu_map: Path | None,
              controller: str, out_dir: Path) -> str:
     from testbench.run import execute
+    from vehicle.factory import make_vehicle  # FMPy is loaded only for a run
 
     spec = scenario.vehicle.overridden(vehicle_kind, fmu_map)
     vehicle = make_vehicle(spec.kind, spec.fmu_map, dict(spec.parameters))
@@ -81,6 +78,34 @@ def cmd_list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _shown(path: Path) -> str:
+    """``path`` for a message, shortened when absurdly long."""
+    text = str(path)
+    return text if len(text) <= 200 else f"{text[:100]}...({len(text)} characters)"
+
+
+def prepare_out_dir(path: Path) -> Path:
+    """Create the output folder ``path`` and make sure it can be written, before any
+    simulation starts (a bad ``--out`` found after a long run would lose its results)."""
+    try:
+        if path.exists() and not path.is_dir():
+            raise UsageError(f"{_shown(path)}: --out: expected a directory, but it is a file")
+        parent = path
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir():
+            raise UsageError(f"{_shown(path)}: --out: expected a directory that can be "
+                             f"created, but {_shown(parent)} is a file")
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".testbench-write-check"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"{_shown(path)}: --out: expected a directory that can be created and "
+                         f"written ({exc.strerror})") from None
+    return path
+
+
 def _with_seed(scenario: Scenario, seed: int | None) -> Scenario:
     return scenario if seed is None else dataclasses.replace(scenario, seed=seed)
 
@@ -94,7 +119,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = _with_profile(_with_seed(scenarios.load(args.scenario), args.seed),
                              args.planner_profile)
     load_factory(args.planner)  # an unknown planner is bad input before any work starts
-    out = Path(args.out) if args.out else Path("runs") / scenario.name / folder_name(args.planner)
+    out = prepare_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name
+                          / folder_name(args.planner))
     status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
 
@@ -111,16 +137,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for planner in planners:
         load_factory(planner)
     out = Path(args.out)
+    runs = [(out / controller / scenario.name / folder_name(planner), controller, scenario,
+             planner)
+            for controller in dict.fromkeys(args.controller) for scenario in loaded
+            for planner in planners]
+    for run_dir in [*(run[0] for run in runs), out / "report"]:  # all checked before any run
+        prepare_out_dir(run_dir)
     failed = False
-    run_dirs = []
-    for controller in dict.fromkeys(args.controller):
-        for scenario in loaded:
-            for planner in planners:
-                run_dir = out / controller / scenario.name / folder_name(planner)
-                status = _run_one(scenario, planner, args.vehicle, args.fmu_map, controller,
-                                  run_dir)
-                failed = failed or status != "completed"
-                run_dirs.append(run_dir)
+    for run_dir, controller, scenario, planner in runs:
+        status = _run_one(scenario, planner, args.vehicle, args.fmu_map, controller, run_dir)
+        failed = failed or status != "completed"
+    run_dirs = [run[0] for run in runs]
     _build_report(run_dirs, out / "report", args.snapshot_times)
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
@@ -152,8 +179,40 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_fuzz(args: argparse.Namespace) -> int:
+    """Generate N survivable random scenarios, run them, print the outcome counts."""
+    from testbench.fuzz import campaign
+    from testbench.fuzz.generator import FuzzSettings
+
+    if args.n < 1 or args.n > 100_000:
+        raise UsageError(f"testbench fuzz: N: expected 1..100000 scenarios, got {args.n}")
+    if not 1.0 <= args.duration <= scenarios.MAX_DURATION:
+        raise UsageError(f"testbench fuzz: --duration: expected 1..{scenarios.MAX_DURATION:g} s,"
+                         f" got {args.duration:g}")
+    out = prepare_out_dir(Path(args.out))
+    paths = campaign.write_scenarios(args.n, args.seed, out / "scenarios",
+                                     FuzzSettings(duration=args.duration))
+    runs = campaign.run_list(paths, args.planner or list(SHIPPED),
+                             args.controller or list(CONTROLLERS), args.vehicle, out / "runs")
+    sys.stderr.write(f"fuzz: {len(paths)} scenarios in {out / 'scenarios'}, {len(runs)} runs\n")
+    records = campaign.execute_runs(runs, args.workers)
+    campaign.write_results(out / "results.csv", records)
+    for key, counts in campaign.outcome_counts(records).items():
+        print(f"{key:26s} " + ", ".join(f"{status} {n}" for status, n in sorted(counts.items())))
+    for r in records:
+        if r.status != "completed":
+            print(f"{r.status}: {r.spec.scenario.stem} {r.spec.planner}/{r.spec.controller}: "
+                  f"{r.message}")
+    print(f"results written to {out / 'results.csv'}")
+    return EXIT_OK if all(r.status == "completed" for r in records) else EXIT_RUN_FAILED
+
+
 def cmd_fmu(args: argparse.Namespace) -> int:
     """Build the bundled FMU, or check an FMU against the vehicle interface."""
+    from fmus.build import build_fmu
+    from vehicle.fmu_check import check_fmu
+    from vehicle.fmu_map import load_mapping
+
     if args.fmu_command == "build":
         path = build_fmu(force=args.force)
         print(path)
@@ -297,6 +356,19 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_report.add_argument("sweep_dir")
     sweep_report.add_argument("--out", default=None, help="default SWEEP_DIR/report")
     sweep_report.set_defaults(func=cmd_sweep_report)
+
+    fuzz = sub.add_parser("fuzz", help="N seeded random survivable scenarios, run and counted")
+    fuzz.add_argument("n", type=int, metavar="N")
+    fuzz.add_argument("--seed", type=int, default=0)
+    fuzz.add_argument("--out", default="runs/fuzz")
+    fuzz.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    fuzz.add_argument("--duration", type=float, default=30.0, help="simulated seconds each")
+    fuzz.add_argument("--planner", action="append",
+                      help="repeat for several (default: all)")
+    fuzz.add_argument("--controller", action="append", choices=list(CONTROLLERS),
+                      help="repeat for several (default: all)")
+    fuzz.add_argument("--vehicle", default="twotrack-fmu")
+    fuzz.set_defaults(func=cmd_fuzz)
 
     fmu = sub.add_parser("fmu", help="build or check an FMU")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)

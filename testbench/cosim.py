@@ -14,10 +14,14 @@ the state at the cycle start:
 The planner's computing time is measured with ``perf_counter``. The refined path is resampled
 (cubic Hermite on l, l'), extended 60 m at its end lateral offset, converted to x, y, heading
 and curvature through the road and handed to the lateral controller. The speed controller
-follows the set speed, or keeps a gap behind the nearest target whose footprint lies across
-the planned path ahead, or stops before ``stop_s`` when the planner requests it.
+(:mod:`testbench.speed_control`) follows the set speed, keeps a gap to every target in or
+entering the planned path within its stopping distance and stops before ``stop_s`` when the
+planner requests it (:mod:`testbench.gap_keeping`), and brakes comfortably while the planner
+is blocked or falls back (:mod:`testbench.minimal_risk`).
 
 Collisions are checked each step with oriented footprints (SAT); the run stops at the first.
+Then each monitor of :mod:`testbench.monitors` (road departure, loss of control) may end the
+run with its own status.
 """
 
 from __future__ import annotations
@@ -26,9 +30,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
+from planner.fallback import joined_to_ego
 from planner.interface import Planner
 from planner.obstacles import obstacle_rows
 from planner.records import (
@@ -39,13 +45,17 @@ from planner.records import (
     Plan,
     PlanningInput,
     ReferenceCurvature,
+    RefinedPath,
 )
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
+from testbench.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
+from testbench.minimal_risk import MinimalRisk
+from testbench.monitors import EgoSample, make_monitors
 from testbench.road import frenet_derivatives
 from testbench.runfolder import PlanSnapshot
 from testbench.scenario import Scenario
-from testbench.speed_control import Leader, SpeedController
+from testbench.speed_control import SpeedController
 from testbench.tracked_path import tracked_path
 from testbench.traffic import Traffic
 from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutputs
@@ -53,6 +63,7 @@ from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutpu
 LOG_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
     "road_wheel_angle", "s", "l", "accel_pedal", "brake_pedal", "tracking_error", "gap_mode",
+    "accel_command", "minimal_risk",
 )
 TARGET_LOG_FIELDS: tuple[str, ...] = ("x", "y", "yaw", "s", "l")
 
@@ -84,33 +95,19 @@ class SimResult:
     min_gap: float
     sim_time: float
     wall_time: float
+    monitor_metrics: dict[str, float]
 
 
-def _leader(plan: Plan, traffic: Traffic, ego_s: float, ego_speed: float, ego_front: float,
-            ego_half_width: float, margin: float) -> Leader | None:
-    """The requested stop point, or the nearest target the planned path runs into.
-
-    A target is in the ego's path when the ego, at its current speed, would reach it (at
-    constant target speed) at a station inside the planned path where the path's lateral
-    offset is within the two half widths plus ``margin`` of the target's. Beyond the path's
-    end the planner has not decided yet, so such a target does not count.
-    """
-    best: Leader | None = None
-    if plan.stop_request and plan.stop_s is not None:
-        best = Leader(plan.stop_s - ego_s - ego_front, 0.0)
-    path = plan.path
-    for target in traffic.targets:
-        gap = target.s - ego_s - ego_front - 0.5 * target.spec.length
-        if target.s <= ego_s or (best is not None and gap >= best.gap):
-            continue
-        closing = ego_speed - target.vs
-        meet = target.s + target.vs * max(gap, 0.0) / closing if closing > 0.0 else target.s
-        if meet > path.s[-1]:
-            continue
-        l_path = float(np.interp(meet, path.s, path.l))
-        if abs(target.l - l_path) <= 0.5 * target.spec.width + ego_half_width + margin:
-            best = Leader(gap, target.vs)
-    return best
+def _lane_path(ego: EgoFrenetState, lane_l: float, resolution: float) -> RefinedPath:
+    """The centre line of the lane at offset ``lane_l`` from just behind the ego to 8 s of
+    travel (at least 100 m) ahead, joined to the ego's (l, l') over 3 s of travel (at least
+    30 m; :func:`planner.fallback.joined_to_ego`): what the driver follows during
+    minimal-risk braking."""
+    stations = np.arange(ego.s - 5.0, ego.s + max(100.0, 8.0 * ego.speed), resolution)
+    zeros = np.zeros_like(stations)
+    lane = RefinedPath(stations, np.full_like(stations, lane_l), zeros, zeros.copy(),
+                       zeros.copy())
+    return joined_to_ego(lane, ego, max(30.0, 3.0 * ego.speed))
 
 
 class CoSimulation:
@@ -138,6 +135,9 @@ class CoSimulation:
         n_steps = round(sc.duration * rates.controller_hz)
         traffic = Traffic(sc.targets, road)
         speed_ctl = SpeedController(self.config.speed, self.config.gap, sc.ego.set_speed)
+        selector = LeaderSelector(self.config.gap)
+        minimal_risk = MinimalRisk(self.config.minimal_risk, 1.0 / rates.planner_hz)
+        monitors = make_monitors(road, geo, sc.monitors, sc.goal)
         n_t = len(traffic.targets)
         log = np.full((n_steps + 1, len(LOG_COLUMNS)), np.nan)
         target_log = np.full((n_steps + 1, n_t, len(TARGET_LOG_FIELDS)), np.nan)
@@ -152,6 +152,7 @@ class CoSimulation:
         wall0 = time.perf_counter()
         plan: Plan | None = None
         tracked: TrackedPath | None = None
+        held: RefinedPath | None = None  # the lane held during minimal-risk braking
         try:
             rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
@@ -168,19 +169,34 @@ class CoSimulation:
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
                 error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
+                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width, l)
                 if k % plan_every == 0:
                     lanes = road.lanes(sc.ego.lane, (s, l))  # lanes may begin or end
                     plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
                                             snapshots)
-                    tracked = tracked_path(road, plan.path, self.config.path_resolution)
+                    heading = out.yaw - road.pose_at(s)[2]
+                    l_rate = out.vx * math.sin(heading) + out.vy * math.cos(heading)
+                    minimal_risk.update(
+                        plan.status, l, l_rate,
+                        lanes, partial(closing_from_behind, self.config.gap, ego_lon,
+                                       ego_half_length=0.5 * ego_length,
+                                       targets=traffic.targets))
+                    held = (_lane_path(EgoFrenetState(s, l, l_rate / max(out.vx, 1.0), 0.0,
+                                                      max(out.vx, 0.0)),
+                                       minimal_risk.lane_l, self.config.path_resolution)
+                            if minimal_risk.holds_lane else None)
+                    tracked = tracked_path(road, held if held is not None else plan.path,
+                                           self.config.path_resolution)
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
-                leader = _leader(plan, traffic, s, out.vx, geo.cg_to_front, 0.5 * geo.width,
-                                 self.config.gap.lateral_overlap)
+                rear_threat = closing_from_behind(self.config.gap, ego_lon, l, 0.5 * ego_length,
+                                                  traffic.targets)
+                leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat, held)
                 steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
                                            out.yaw_rate)
-                accel, brake = speed_ctl.pedals(out.vx, dt, leader)
+                accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders,
+                                                minimal_risk.decel(rear_threat))
                 cy, sy = math.cos(out.yaw), math.sin(out.yaw)
                 ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
                                 out.yaw, ego_length, geo.width)
@@ -194,17 +210,20 @@ class CoSimulation:
                     target_log[k, j] = (target.x, target.y, target.yaw, target.s, target.l)
                 log[k] = (t, out.x, out.y, out.yaw, out.vx, out.vy, out.yaw_rate, out.ax, out.ay,
                           steer, out.road_wheel_angle, s, l, accel, brake, error,
-                          float(speed_ctl.gap_active))
+                          float(speed_ctl.gap_active), speed_ctl.command,
+                          float(minimal_risk.active))
                 rows = k + 1
                 if hit:
                     collisions = 1
                     status, message = "collision", f"collision with a target at t = {t:.2f} s"
                     break
-                if k == n_steps:
+                sample = EgoSample(t, out, s, l, road.pose_at(s)[2])
+                verdict = next((v for m in monitors if (v := m.check(sample)) is not None),
+                               None)
+                if verdict is not None:
+                    status, message = verdict.status, verdict.message
                     break
-                if sc.goal is not None and sc.goal.reached(t, out.x, out.y, out.yaw,
-                                                           math.hypot(out.vx, out.vy)):
-                    message = f"goal reached at t = {t:.2f} s"
+                if k == n_steps:
                     break
                 out = vehicle.step(t + dt, VehicleInputs(steer, accel, brake))
                 traffic.step(t, dt, s)
@@ -223,6 +242,7 @@ class CoSimulation:
             target_log=target_log[:rows].copy(), snapshots=snapshots, cycles=cycles,
             collisions=collisions, min_gap=min_gap, sim_time=max(rows - 1, 0) * dt,
             wall_time=wall,
+            monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
         )
 
     def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float, traffic: Traffic,
