@@ -20,6 +20,7 @@ import pytest
 from distributed import Client
 
 from testbench.cli import main
+from testbench.runfolder import RUN_STATUSES
 from testbench.sweep.cluster import execute_runs
 from testbench.sweep.command import SweepOptions, run_sweep
 from testbench.sweep.results import read_table
@@ -63,7 +64,9 @@ def test_two_workers_and_one_give_the_same_results(reference, tmp_path):
     rows = comparable_rows(reference, timings)
     assert rows == comparable_rows(out, timings)
     assert [r["run_id"] for r in rows] == [f"r{i:04d}" for i in range(8)]
-    assert all(r["status"] == "completed" and r["sim_time_s"] == 5.0 for r in rows)
+    for row in rows:  # a run lasts its 5 s unless a collision or a monitor ended it early
+        assert row["status"] in RUN_STATUSES
+        assert (row["sim_time_s"] == 5.0) == (row["status"] == "completed")
     for row in rows:  # the verdict is the conjunction of status and criteria
         checks = [row[c] for c in row if c.startswith("pass_")]
         assert len(checks) == 4
@@ -137,7 +140,7 @@ def test_a_run_that_raises_and_killed_workers_become_rows(reference, tmp_path):
     assert not (runs_dir / "r0001").exists() and (runs_dir / ".r0001.partial").is_dir()
     error = results["r0099"]
     assert error.status == "error" and error.message.startswith("ScenarioError: ")
-    assert "duration: expected a duration > 0 s" in error.message
+    assert "duration: expected a duration in (0, 3600] s" in error.message
     assert not (runs_dir / "r0099" / "run.json").exists()
     assert "Traceback" in json.loads((runs_dir / "r0099" / SWEEP_RUN_JSON).read_text())[
         "traceback"]
@@ -145,7 +148,7 @@ def test_a_run_that_raises_and_killed_workers_become_rows(reference, tmp_path):
     timings = timing_metrics(reference)
     expected = {r["run_id"]: r for r in comparable_rows(reference, timings)}
     for run_id in ("r0000", "r0002", "r0003"):
-        assert results[run_id].status == "completed"
+        assert results[run_id].status == expected[run_id]["status"]
         got = {k: v for k, v in results[run_id].metrics.items() if k not in timings}
         assert got == {k: expected[run_id][k] for k in got}
 
