@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 from dataclasses import replace
 
-import pytest
 from matplotlib.text import Text
+from pypdf import PdfReader
 
 from reports.pdf import RUN_COLUMNS, run_table, summary_pages
 from reports.runs import group_by_scenario, load_report_run
@@ -54,9 +52,7 @@ def test_long_notes_continue_on_a_second_page(run_dirs):
     assert "note 99" in _page_text(pages[1])
 
 
-@pytest.mark.skipif(shutil.which("pdftotext") is None, reason="pdftotext not installed")
 def test_pdf_summary_page_text_holds_each_run_status(built):
-    text = subprocess.run(["pdftotext", "-f", "1", "-l", "1", str(built.pdf), "-"],
-                          capture_output=True, text=True, check=True).stdout
+    text = PdfReader(built.pdf).pages[0].extract_text()
     assert text.count("completed") == 4 and text.count("stopped") == 1
     assert "Planner comparison: summary" in text

@@ -148,11 +148,14 @@ def test_bad_out_is_found_before_the_run(tmp_path, capsys):
            "long)" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_unwritable_out_is_found_before_the_run(tmp_path, capsys):
     scenario = _file(tmp_path)
-    locked = tmp_path / "locked"
-    locked.mkdir(mode=0o500)
-    assert main(["run", str(scenario), "--out", str(locked / "run")]) == 2
+    if os.geteuid() == 0:  # root writes past permission bits; sysfs takes no new folder at all
+        out = Path("/sys") / f"testbench-{tmp_path.name}"
+    else:
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        out = locked / "run"
+    assert main(["run", str(scenario), "--out", str(out)]) == 2
     assert "--out: expected a directory that can be created and written" in (
         capsys.readouterr().err)
