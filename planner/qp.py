@@ -12,10 +12,12 @@ from typing import Protocol
 
 import daqp
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
+from planner.osqp_workspace import OsqpWorkspace
 from planner.records import FloatArray, PlannerInputError
+
+_OSQP_RHO = 0.1  # OSQP's default step size, where every solve starts
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +97,8 @@ class DaqpBackend:
 
 
 class OsqpBackend:
-    """OSQP, set up once; each solve updates q, l, u and warm starts from the last solution.
+    """OSQP, set up once; each solve updates q, l, u and starts from the last solution this
+    back end accepted, at the set-up rho (:class:`planner.osqp_workspace.OsqpWorkspace`).
 
     The condensed MPC Hessian is badly conditioned (about 5e7: early inputs act through the
     triple integrator for the whole horizon), which slows ADMM to thousands of iterations.
@@ -115,20 +118,19 @@ class OsqpBackend:
         self._l_inv = np.linalg.inv(np.linalg.cholesky(H))
         self._unwhiten = np.ascontiguousarray(self._l_inv.T)
         A = sp.csc_matrix(np.vstack([self._unwhiten, M @ self._unwhiten]))
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            P=sp.identity(n, format="csc"),
-            q=np.zeros(n),
-            A=A,
-            l=self._lower.copy(),
-            u=self._upper.copy(),
-            verbose=False,
+        self._workspace = OsqpWorkspace(
+            sp.identity(n, format="csc"),
+            A,
+            np.zeros(n),
+            self._lower.copy(),
+            self._upper.copy(),
+            _OSQP_RHO,
             eps_abs=eps,
             eps_rel=eps,
             polishing=False,
-            warm_starting=True,
             max_iter=20000,
         )
+        self._start: tuple[FloatArray, FloatArray] | None = None
 
     def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
         """One OSQP solve; anything but status ``solved`` counts as a failure.
@@ -140,9 +142,10 @@ class OsqpBackend:
             return QpResult(x=None, iterations=0)
         self._lower[self._n :] = lower
         self._upper[self._n :] = upper
-        self._solver.update(q=self._l_inv @ f, l=self._lower, u=self._upper)
-        result = self._solver.solve(raise_error=False)
+        result = self._workspace.solve(self._l_inv @ f, self._lower, self._upper, self._start)
         ok = result.info.status == "solved"
+        if ok:
+            self._start = (result.x, result.y)
         return QpResult(
             x=self._unwhiten @ result.x if ok else None, iterations=int(result.info.iter)
         )

@@ -14,7 +14,9 @@ subject to the bounds lower_k <= l_k <= upper_k, |l'_k| <= l'_max, |l''_k| <= κ
 
 and the initial state (l_0, l'_0, l''_0) = the ego's. P and A depend only on N (for fixed Δs
 and weights), so one OSQP workspace is set up per N and every later solve only updates q, l
-and u; OSQP then warm-starts from that workspace's previous solution.
+and u. Every solve starts cold, at the configured rho (:mod:`planner.osqp_workspace`), as
+Apollo's, which sets OSQP up afresh each cycle: a plan depends on its own problem only, never
+on the QPs solved before it.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import osqp
 from scipy import sparse
 
 from planner.baseline.config import PiecewiseJerkConfig
+from planner.osqp_workspace import OsqpWorkspace
 from planner.records import FloatArray
 
 # as Apollo, an inaccurate solution is still used
@@ -105,7 +108,7 @@ class PiecewiseJerkSolver:
             raise ValueError(f"cache_size is {cache_size}; expected >= 1")
         self.config = config
         self._cache_size = cache_size
-        self._workspaces: OrderedDict[int, osqp.OSQP] = OrderedDict()
+        self._workspaces: OrderedDict[int, OsqpWorkspace] = OrderedDict()
 
     def _vectors(self, p: JerkProblem) -> tuple[FloatArray, FloatArray, FloatArray]:
         cfg = self.config
@@ -120,27 +123,24 @@ class PiecewiseJerkSolver:
         zeros = np.zeros(2 * (n - 1))
         return q, np.concatenate((lo, -jerk, zeros)), np.concatenate((hi, jerk, zeros))
 
-    def _workspace(self, n: int, q: FloatArray, lo: FloatArray, hi: FloatArray) -> osqp.OSQP:
+    def _workspace(self, n: int, q: FloatArray, lo: FloatArray, hi: FloatArray) -> OsqpWorkspace:
         solver = self._workspaces.get(n)
         if solver is not None:
             self._workspaces.move_to_end(n)
-            solver.update(q=q, l=lo, u=hi)
             return solver
         cfg = self.config
-        solver = osqp.OSQP()
-        solver.setup(
+        solver = OsqpWorkspace(
             hessian(n, cfg),
-            q,
             constraint_matrix(n, cfg.ds),
+            q,
             lo,
             hi,
-            verbose=False,
+            cfg.rho,
             polishing=cfg.polish,
             eps_abs=cfg.eps_abs,
             eps_rel=cfg.eps_rel,
             scaled_termination=cfg.scaled_termination,
             max_iter=cfg.max_iter,
-            warm_starting=True,
         )
         self._workspaces[n] = solver
         if len(self._workspaces) > self._cache_size:
@@ -158,7 +158,7 @@ class PiecewiseJerkSolver:
         if bad.size:
             status = f"l bounds cross at station {int(bad[0])}"
             return JerkSolution(empty, empty, empty, empty, False, status, 0, 0)
-        result = self._workspace(n, q, lo, hi).solve(raise_error=False)
+        result = self._workspace(n, q, lo, hi).solve(q, lo, hi)
         status = osqp.SolverStatus(result.info.status_val)
         if status not in _ACCEPTED:
             return JerkSolution(

@@ -43,8 +43,8 @@ class BaselinePlanner:
     the measured state.
 
     Keeps one OSQP workspace per problem size and the DP's edge shapes between calls; plans
-    depend only on the input and the configuration (up to the solver tolerance of the
-    warm-started QP).
+    depend only on the input and the configuration (every QP solve starts cold,
+    :mod:`planner.osqp_workspace`), whatever was planned before and whatever Ctrl-C does.
     """
 
     name = "baseline"

@@ -91,10 +91,14 @@ def test_solution_meets_bounds_and_continuity_around_a_narrowing():
     sol = solver.solve(problem)
     _assert_feasible(problem, sol)
     assert sol.l[150] >= 2.9 - 1e-6
-    # re-solve through the stored workspace (vectors updated, warm start): same solution
+    # every solve starts cold at the set-up rho: the same problem gives the same bits after
+    # another problem on the stored workspace, and on a fresh one
+    solver.solve(_problem(n, reference=np.full(n, 3.5), initial=(0.5, 0.0, 0.0)))
     again = solver.solve(problem)
-    _assert_feasible(problem, again)
-    np.testing.assert_allclose(again.l, sol.l, atol=1e-5)
+    fresh = PiecewiseJerkSolver(PiecewiseJerkConfig()).solve(problem)
+    for other in (again, fresh):
+        for name in ("l", "dl", "ddl", "dddl"):
+            assert np.array_equal(getattr(other, name), getattr(sol, name)), name
 
 
 def test_zero_reference_from_rest_stays_at_zero():
