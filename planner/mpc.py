@@ -80,7 +80,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from planner.config import EgoGeometry, MpcConfig
 from planner.qp import QpBackend
@@ -381,6 +380,8 @@ def closed_loop_poles(config: MpcConfig, ds: float) -> FloatArray:
     integrator of eq. 23 with the stage weights the MPC uses there
     (:meth:`MpcConfig.stage_weights`). A negative real pole is a mode that alternates sign
     from step to step (the module docstring)."""
+    import scipy.linalg  # an analysis tool: loaded here, not on the planning path
+
     A, B = system_matrices(ds)
     w_l, w_dl, w_ddl, w_u = config.stage_weights(ds)
     Q = np.diag([w_l, w_dl, w_ddl])

@@ -27,13 +27,15 @@ from __future__ import annotations
 
 import signal
 from types import SimpleNamespace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import osqp
-import scipy.sparse as sp
 
 from planner.records import FloatArray
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 _INTERRUPTED = osqp.SolverStatus.OSQP_SIGINT
 

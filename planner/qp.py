@@ -12,9 +12,7 @@ from typing import Protocol
 
 import daqp
 import numpy as np
-import scipy.sparse as sp
 
-from planner.osqp_workspace import OsqpWorkspace
 from planner.records import FloatArray, PlannerInputError
 
 _OSQP_RHO = 0.1  # OSQP's default step size, where every solve starts
@@ -109,6 +107,11 @@ class OsqpBackend:
     """
 
     def __init__(self, H: FloatArray, M: FloatArray, u_max: float, eps: float) -> None:
+        # OSQP (with jinja2) and SciPy's sparse matrices load only when this back end is used
+        import scipy.sparse as sp
+
+        from planner.osqp_workspace import OsqpWorkspace
+
         n = H.shape[0]
         self._n = n
         self._lower = np.full(n + M.shape[0], -np.inf)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, is_dataclass, replace
 from typing import Any
 
-from planner.baseline import BaselineConfig, BaselinePlanner
+from planner.baseline.config import BaselineConfig
 from planner.config import ProposedConfig
 from planner.interface import ENTRY_POINT_GROUP, PLANNER_API_VERSION, Planner, PlannerFactory
 from planner.proposed import ProposedPlanner
@@ -57,8 +57,16 @@ class PlannerEntry:
         return self.planner(config)
 
 
+def _baseline_planner(config: BaselineConfig) -> Planner:
+    """The baseline planner, imported when one is made (it loads OSQP and SciPy's sparse
+    matrices, which a run of another planner does not need)."""
+    from planner.baseline.planner import BaselinePlanner
+
+    return BaselinePlanner(config)
+
+
 PROPOSED = PlannerEntry(ProposedPlanner, ProposedConfig, _proposed_geometry)
-BASELINE = PlannerEntry(BaselinePlanner, BaselineConfig, _baseline_geometry)
+BASELINE = PlannerEntry(_baseline_planner, BaselineConfig, _baseline_geometry)
 SHIPPED: dict[str, PlannerEntry] = {"proposed": PROPOSED, "baseline": BASELINE}
 """The shipped pair: what ``compare`` and ``bench`` run by default."""
 

@@ -1,6 +1,12 @@
-"""The "previous study" baseline: Apollo-style DP path + piecewise-jerk path QP."""
+"""The "previous study" baseline: Apollo-style DP path + piecewise-jerk path QP.
 
-from planner.baseline.config import BaselineConfig
-from planner.baseline.planner import BaselinePlanner
+The names below are loaded on first use, so that importing :mod:`planner.baseline.config`
+does not import OSQP.
+"""
 
-__all__ = ["BaselineConfig", "BaselinePlanner"]
+from planner.lazy import lazy_attributes
+
+_EXPORTS = {"BaselineConfig": "planner.baseline.config",
+            "BaselinePlanner": "planner.baseline.planner"}
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_attributes(__name__, _EXPORTS)
