@@ -9,7 +9,8 @@ start cell (the ego's own cell at station 0) is free by definition.
 
 Two implementations give identical results:
 
-* :func:`search_layered` (production): relaxes one station layer at a time with NumPy. The
+* :func:`search_layered` (production): relaxes one station layer at a time (compiled, or
+  with NumPy where the kernels cannot be built: :func:`relax_layers`). The
   graph is a layered DAG with positive costs, so every path to a node at station i + 1 passes
   through station i. Dijkstra settles nodes in order of distance; no node of layer i + 1 can
   improve a node of layer <= i, so once layer i is relaxed from all of layer i - 1 its
@@ -30,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner import compiled
 from planner.config import CostConfig
 from planner.records import BoolArray, FloatArray, PlannerInputError
 
@@ -76,7 +78,8 @@ def _check(occupied: BoolArray, start: int, max_cells: int) -> None:
 
 
 def backtrack(dist: FloatArray, parent: IntArray) -> IntArray | None:
-    """Eqs. 9-10: from j* = argmin_j d(n_s, j) follow the predecessors back to station 0."""
+    """Eqs. 9-10: from j* = argmin_j d(n_s, j) follow the predecessors back to station 0
+    (compiled form in ``planner/csrc/layered_search.c``)."""
     j = int(np.argmin(dist[-1]))
     if not np.isfinite(dist[-1, j]):
         return None
@@ -88,25 +91,30 @@ def backtrack(dist: FloatArray, parent: IntArray) -> IntArray | None:
     return np.array(cells, dtype=np.int64)
 
 
-def search_layered(
-    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
-) -> SearchResult:
-    """Vectorised layer-by-layer relaxation (eq. 8); see the module docstring.
+def entry_costs(l: FloatArray, l0: float, cost: CostConfig, max_cells: int) -> FloatArray:
+    """``entry[j, m]``: C = C_b + C_p (eqs. 5-7) of entering lateral cell j from cell
+    ``j + m - max_cells`` of the station before (m = 0 .. 2 max_cells)."""
+    # offsets -k .. k: a source to the right (larger index) of the target is a move left
+    move = np.array([cost.right] * max_cells + [cost.straight] + [cost.left] * max_cells)
+    return move[None, :] + cell_penalty(l, l0, cost)[:, None]
 
-    All per-call arrays are allocated up front: ``trans[i, j, m]`` is the cost of entering
-    cell (i, j) from lateral index ``j + offsets[m]`` (inf into an occupied cell), and the
-    distances live in an inf-padded ``(n_s, n_l + 2k)`` array whose sliding-window view
-    gives, for every cell of layer i, its 2k + 1 candidate predecessors of layer i - 1
-    without copying. One layer is then three NumPy calls (add, argmin, min); ``argmin``
-    returns the first minimum, i.e. the smallest predecessor index (the tie rule). The
-    predecessors are recovered from the winning offsets after the loop.
+
+def relax_layers_numpy(
+    occupied: BoolArray, entry: FloatArray, start: int, max_cells: int
+) -> tuple[FloatArray, IntArray]:
+    """Distances d(i, j) and predecessors (eq. 8) by relaxing one station layer at a time
+    from the start cell (module docstring); the NumPy form of the compiled
+    ``relax_layers`` (``planner/csrc/layered_search.c``).
+
+    ``trans[i, j, m]`` is the cost of entering cell (i, j) from lateral index ``j + m - k``
+    (inf into an occupied cell), and the distances live in an inf-padded ``(n_s, n_l + 2k)``
+    array whose sliding-window view gives, for every cell of layer i, its 2k + 1 candidate
+    predecessors of layer i - 1 without copying. One layer is then three NumPy calls (add,
+    argmin, min); ``argmin`` returns the first minimum, i.e. the smallest predecessor index
+    (the tie rule). The predecessors are recovered from the winning offsets after the loop.
     """
-    _check(occupied, start, max_cells)
     n_s, n_l = occupied.shape
     k = max_cells
-    offsets = np.arange(-k, k + 1)  # source index = target index + offset
-    move = np.where(offsets > 0, cost.left, np.where(offsets < 0, cost.right, cost.straight))
-    entry = move[None, :] + cell_penalty(l, l0, cost)[:, None]
     trans = np.where(occupied[:, :, None], np.inf, entry[None, :, :])
     padded = np.full((n_s, n_l + 2 * k), np.inf)
     padded[0, k + start] = 0.0
@@ -120,10 +128,31 @@ def search_layered(
         cand.argmin(axis=1, out=best[i])
         cand.min(axis=1, out=dist[i])
     reached = np.isfinite(dist)
-    parent = np.where(reached, np.arange(n_l)[None, :] + offsets[best], -1)
+    parent = np.where(reached, np.arange(n_l)[None, :] + (best - k), -1)
     parent[0] = -1
-    dist = np.ascontiguousarray(dist)
-    return SearchResult(dist=dist, parent=parent, cells=backtrack(dist, parent))
+    return np.ascontiguousarray(dist), parent.astype(np.int64)
+
+
+def search_layered(
+    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
+) -> SearchResult:
+    """Layer-by-layer relaxation (eq. 8) and the backtracked path (eqs. 9-10), see the module
+    docstring: compiled where the kernels are built (:mod:`planner.compiled`), else
+    :func:`relax_layers_numpy` and :func:`backtrack` (the same bits)."""
+    _check(occupied, start, max_cells)
+    entry = entry_costs(l, l0, cost, max_cells)
+    lib = compiled.library()
+    if lib is None:
+        dist, parent = relax_layers_numpy(occupied, entry, start, max_cells)
+        return SearchResult(dist=dist, parent=parent, cells=backtrack(dist, parent))
+    n_s, n_l = occupied.shape
+    blocked = np.ascontiguousarray(occupied).view(np.uint8)
+    dist = np.empty((n_s, n_l))
+    parent = np.empty((n_s, n_l), dtype=np.int64)
+    cells = np.empty(n_s, dtype=np.int64)
+    found = lib.layered_search(n_s, n_l, max_cells, blocked.ctypes.data, entry.ctypes.data,
+                               start, dist.ctypes.data, parent.ctypes.data, cells.ctypes.data)
+    return SearchResult(dist=dist, parent=parent, cells=cells if found else None)
 
 
 def search_heap(

@@ -4,8 +4,17 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planner import compiled
 from planner.config import CostConfig
-from planner.dijkstra import basic_cost, cell_penalty, search_heap, search_layered
+from planner.dijkstra import (
+    backtrack,
+    basic_cost,
+    cell_penalty,
+    entry_costs,
+    relax_layers_numpy,
+    search_heap,
+    search_layered,
+)
 
 COST = CostConfig()
 SEARCHES = (search_layered, search_heap)
@@ -86,3 +95,28 @@ def test_both_searches_equal_brute_force(n_s, n_l, k, data):
         assert path[-1] == int(np.argmin(expected))
     else:
         assert layered.cells is None and heap.cells is None
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n_s=st.integers(1, 90),
+    n_l=st.integers(1, 20),
+    k=st.integers(0, 3),
+    fill=st.floats(0.0, 0.7),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_compiled_search_gives_the_numpy_forms_bits(n_s, n_l, k, fill, seed):
+    # grids of the planner's sizes (82 x 17, k = 2 at 110 km/h) and beyond, most blocked
+    rng = np.random.default_rng(seed)
+    occ = rng.random((n_s, n_l)) < fill
+    start = int(rng.integers(n_l))
+    occ[0, start] = False
+    l = 0.5 * (n_l // 2 - np.arange(n_l))
+    l0 = float(l[int(rng.integers(n_l))])
+    assert compiled.library() is not None  # built here: the test would not compare else
+    got = search_layered(occ, l, start, l0, COST, k)
+    dist, parent = relax_layers_numpy(occ, entry_costs(l, l0, COST, k), start, k)
+    assert np.array_equal(got.dist, dist) and np.array_equal(got.parent, parent)
+    cells = backtrack(dist, parent)
+    assert (got.cells is None) == (cells is None)
+    assert cells is None or np.array_equal(got.cells, cells)

@@ -1,0 +1,111 @@
+"""The planner's compiled kernels: C sources in ``planner/csrc``, built with gcc on first use
+and loaded with :mod:`ctypes`.
+
+Why C and not Numba (which the Python vehicle uses): every run imports the planner, and
+``testbench run`` must start within 0.5 s; Numba's import alone takes about 0.4 s and its
+cached compilation another few tenths, while loading this library takes about a millisecond
+(built once per source version, about 0.3 s). Each kernel is the compiled form of a NumPy
+function kept beside it (its docstring names it), doing the same floating-point operations in
+the same order: the flags below leave out fast-math and floating-point contraction (no fused
+multiply-add), so both give the same bits, which the tests check. Where the library cannot be
+built (no gcc, not Linux), :func:`library` warns once and returns None, and the callers use
+the NumPy form: same results, slower.
+
+The library goes to ``$TESTBENCH_KERNEL_DIR`` if set, else the user cache folder
+(``$XDG_CACHE_HOME`` or ``~/.cache``, then ``frenet-mpc-testbench/kernels``); its name holds a
+hash of the sources and flags, so a changed source gets a library of its own, and parallel
+processes never see half a file (each compiles to a file of its own and renames it into
+place).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+SOURCE_DIR = Path(__file__).parent / "csrc"
+CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
+          "-Wall", "-Wextra", "-Werror")
+
+
+class KernelBuildError(RuntimeError):
+    """Compiling the kernels failed; the message holds the command and the compiler's
+    output."""
+
+
+def kernel_dir() -> Path:
+    """Where the built library goes (module docstring)."""
+    env = os.environ.get("TESTBENCH_KERNEL_DIR")
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return Path(env) if env else cache / "frenet-mpc-testbench" / "kernels"
+
+
+def _sources() -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(SOURCE_DIR.glob("*.c"))}
+
+
+def library_path(sources: dict[str, bytes]) -> Path:
+    """The library's file for these sources and :data:`CFLAGS`."""
+    digest = hashlib.sha256("\0".join(CFLAGS).encode())
+    for name, text in sources.items():
+        digest.update(name.encode() + b"\0" + text + b"\0")
+    return kernel_dir() / f"planner_kernels-{digest.hexdigest()[:16]}.so"
+
+
+def build(sources: dict[str, bytes], target: Path) -> Path:
+    """Compile ``sources`` into the shared library ``target`` (atomically replaced)."""
+    if not sys.platform.startswith("linux"):
+        raise KernelBuildError(f"the kernels are built on Linux only; this is {sys.platform}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="planner-kernels-") as tmp_name:
+        tmp = Path(tmp_name)
+        files = []
+        for name, text in sources.items():
+            (tmp / name).write_bytes(text)
+            files.append(str(tmp / name))
+        built = tmp / target.name
+        command = [shutil.which("gcc") or "gcc", *CFLAGS, *files, "-o", str(built), "-lm"]
+        try:
+            result = subprocess.run(command, capture_output=True, text=True, check=False)
+        except OSError as exc:
+            raise KernelBuildError(f"cannot run {command[0]}: {exc}") from exc
+        if result.returncode != 0:
+            raise KernelBuildError(f"compiling the planner kernels failed (exit "
+                                   f"{result.returncode}).\ncommand: {' '.join(command)}\n"
+                                   f"compiler output:\n{result.stderr}")
+        staged = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        shutil.copyfile(built, staged)
+        os.replace(staged, target)
+    return target
+
+
+def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
+    """Argument types of every kernel (arrays are passed as addresses)."""
+    i64, ptr = ctypes.c_int64, ctypes.c_void_p
+    lib.layered_search.argtypes = (i64, i64, i64, ptr, ptr, i64, ptr, ptr, ptr)
+    lib.layered_search.restype = ctypes.c_int
+    return lib
+
+
+@functools.cache
+def library() -> ctypes.CDLL | None:
+    """The kernels, built on first use; None (after one warning) where they cannot be
+    built or loaded."""
+    sources = _sources()
+    path = library_path(sources)
+    try:
+        if not path.is_file():
+            build(sources, path)
+        return _declare(ctypes.CDLL(str(path)))
+    except (KernelBuildError, OSError) as exc:
+        warnings.warn(f"planner kernels unavailable ({exc}); planning with their NumPy "
+                      "form (same results, slower)", RuntimeWarning, stacklevel=2)
+        return None
