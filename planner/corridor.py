@@ -149,12 +149,15 @@ def anticipated_bounds(
     return lo, hi
 
 
-def pass_left(path_l: FloatArray, covered: np.ndarray, obstacle_l: FloatArray) -> bool:
-    """Eq. 13's side test: the rough path's mean offset at the first and last covered station
-    against the obstacle centre there; True = the path passes left of (above) it."""
-    idx = np.flatnonzero(covered)
-    ends = idx[[0, -1]]
-    return bool(path_l[ends].mean() >= obstacle_l[ends].mean())
+def pass_left(path_l: FloatArray, side: BoolArray, obstacle_l: FloatArray) -> BoolArray:
+    """Eq. 13's side test for every target: the rough path's mean offset at the first and
+    last of its ``side`` stations (targets x stations) against the target's centre there;
+    True = the path passes left of (above) it. Every row of ``side`` holds a station."""
+    index = np.arange(side.shape[1])
+    first, last = side.argmax(axis=1), np.where(side, index, -1).max(axis=1)
+    rows = np.arange(side.shape[0])
+    path = (path_l[first] + path_l[last]) / 2.0
+    return path >= (obstacle_l[rows, first] + obstacle_l[rows, last]) / 2.0
 
 
 def build_corridor(
@@ -255,8 +258,8 @@ def _cut_by_obstacles(
     continuous function of the box's position, so a target that moves by less than a
     station moves the reference by less than a station's taper). Returns the constraint and
     the reference bounds (lower, upper each)."""
-    lo, hi = bounds[0].copy(), bounds[1].copy()
-    ref_lo, ref_hi = reference[0].copy(), reference[1].copy()
+    lo, hi = bounds
+    ref_lo, ref_hi = reference
     path_l = np.interp(stations, rough.s, rough.l)
     ds = float(stations[1] - stations[0]) if stations.size > 1 else 1.0
     boxes = boxes_along_path(
@@ -280,21 +283,18 @@ def _cut_by_obstacles(
     covered &= on_road
     if seen is not None:
         covered &= seen[:, None]
-    for k in range(len(prediction.tracks)):
-        cov = covered[k]
-        side = cov
-        if not cov.any():
-            # not met within the corridor: its taper still reaches in, on the side the rough
-            # path takes where the box is nearest (so it fades in and out continuously)
-            nearest = int(np.argmin(taper[k]))
-            if not on_road[k, nearest]:
-                continue
-            side = np.arange(stations.size) == nearest
-        centre = 0.5 * (boxes.l_min[k] + boxes.l_max[k])
-        if pass_left(path_l, side, centre):
-            lo[cov] = np.maximum(lo[cov], boxes.l_max[k, cov])  # eq. 15
-            ref_lo = np.maximum(ref_lo, boxes.l_max[k] - taper[k])
-        else:
-            hi[cov] = np.minimum(hi[cov], boxes.l_min[k, cov])  # eq. 16
-            ref_hi = np.minimum(ref_hi, boxes.l_min[k] + taper[k])
+    # a target not met within the corridor still tapers in, on the side the rough path takes
+    # where the box is nearest (so it fades in and out continuously), if it is on the road
+    # there; all targets at once (the cuts are maxima and minima: exact in any order)
+    met = covered.any(axis=1)
+    nearest = taper.argmin(axis=1)
+    side = covered | (~met[:, None] & (np.arange(stations.size) == nearest[:, None]))
+    active = met | on_road[np.arange(met.size), nearest]
+    left = pass_left(path_l, side, 0.5 * (boxes.l_min + boxes.l_max))
+    right = active & ~left
+    left &= active
+    lo = np.maximum(lo, np.where(covered & left[:, None], boxes.l_max, -np.inf).max(axis=0))
+    hi = np.minimum(hi, np.where(covered & right[:, None], boxes.l_min, np.inf).min(axis=0))
+    ref_lo = np.maximum(ref_lo, np.where(left[:, None], boxes.l_max - taper, -np.inf).max(axis=0))
+    ref_hi = np.minimum(ref_hi, np.where(right[:, None], boxes.l_min + taper, np.inf).min(axis=0))
     return lo, hi, ref_lo, ref_hi

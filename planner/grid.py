@@ -122,11 +122,12 @@ def build_grid(
     boxes = boxes_along_path(prediction, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
     on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
     in_reference_lane = abs(ego.l - lanes.reference_l) < 0.5 * lanes.lane_width
-    seen = np.any(station_overlap(s, ds, boxes) & on_road, axis=1)
+    rows = station_overlap(s, ds, boxes)
+    seen = (rows & on_road).any(axis=1)
     if in_reference_lane and not seen.any():
         l0 = np.array([lanes.reference_l])
         return Grid(s=s, l=l0, ds=ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool),
                     mode="cruise", seen=seen)
     l = lateral_cells(lanes, grid.dl, geometry.width)
-    return Grid(s=s, l=l, ds=ds, dl=grid.dl, occupied=occupancy(s, l, ds, grid.dl, boxes),
+    return Grid(s=s, l=l, ds=ds, dl=grid.dl, occupied=occupancy(s, l, ds, grid.dl, boxes, rows),
                 mode="fine", seen=seen)

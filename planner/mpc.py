@@ -168,12 +168,36 @@ def b_sub(l_min_f: float, l_max_f: float, l_min_b: float, l_max_b: float, w: flo
 
 
 @dataclass(frozen=True, eq=False)
+class RowStations:
+    """Which corridor station bounds each row of each receding solve, for a corridor of
+    ``size`` stations: ``front`` / ``rear`` (N, N) from :func:`influence_indices` (solve k,
+    step i), ``station`` (N, N) = k + i (the curvature rows), ``rate`` (2N,) eq. 28's
+    Δ_max per rate row."""
+
+    size: int
+    front: np.ndarray
+    rear: np.ndarray
+    station: np.ndarray
+    rate: FloatArray
+
+
+def row_stations(config: MpcConfig, geometry: EgoGeometry, ds: float, size: int) -> RowStations:
+    """:class:`RowStations` of the receding solves over a corridor of ``size`` stations."""
+    n = config.horizon
+    k = np.arange(n)[:, None]
+    front, rear = influence_indices(n, ds, geometry.d_front, geometry.d_rear, k, size - 1)
+    rate = np.tile([config.delta_dl_max, config.delta_ddl_max], n)
+    return RowStations(size, front, rear, k + np.arange(1, n + 1), rate)
+
+
+@dataclass(frozen=True, eq=False)
 class CondensedMpc:
     """The precomputed condensed QP of one MPC structure (see the module docstring).
 
     Rows of ``M``: 2 corridor rows per step (front, rear), 2 rate rows per step (Δl', Δl'')
     and 1 curvature row per step (l''); ``Mx`` maps x_0 into those rows;
-    ``lower = base_lo - Mx x_0``.
+    ``lower = base_lo - Mx x_0``. ``rows``: the :class:`RowStations` of the planner's
+    corridor, 2N + 1 stations.
     """
 
     config: MpcConfig
@@ -188,6 +212,7 @@ class CondensedMpc:
     Fr: FloatArray
     M: FloatArray
     Mx: FloatArray
+    rows: RowStations
 
 
 def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMpc:
@@ -234,6 +259,7 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
         Fr=Fr,
         M=sel @ gamma,
         Mx=sel @ phi + sel_x0,
+        rows=row_stations(config, geometry, ds, 2 * n + 1),
     )
 
 
@@ -258,24 +284,22 @@ def horizon_bounds(
         raise PlannerInputError(
             f"corridor has {corridor.s.size} stations; the receding horizon needs >= {2 * n + 1}"
         )
+    rows = mpc.rows
+    if rows.size != corridor.s.size:
+        rows = row_stations(mpc.config, mpc.geometry, mpc.ds, corridor.s.size)
     half = 0.5 * mpc.geometry.width
-    g = mpc.geometry
-    k = np.arange(n)[:, None]
-    fi, bi = influence_indices(n, mpc.ds, g.d_front, g.d_rear, k, corridor.s.size - 1)
     lower = np.empty((n, 5 * n))
     upper = np.empty((n, 5 * n))
-    lower[:, 0 : 2 * n : 2] = corridor.l_min[fi] + half
-    upper[:, 0 : 2 * n : 2] = corridor.l_max[fi] - half
-    lower[:, 1 : 2 * n : 2] = corridor.l_min[bi] + half
-    upper[:, 1 : 2 * n : 2] = corridor.l_max[bi] - half
-    rate = np.tile([mpc.config.delta_dl_max, mpc.config.delta_ddl_max], n)
-    lower[:, 2 * n : 4 * n] = -rate
-    upper[:, 2 * n : 4 * n] = rate
-    station = k + np.arange(1, n + 1)
-    lower[:, 4 * n :] = ddl_bounds[0][station]
-    upper[:, 4 * n :] = ddl_bounds[1][station]
+    lower[:, 0 : 2 * n : 2] = corridor.l_min[rows.front] + half
+    upper[:, 0 : 2 * n : 2] = corridor.l_max[rows.front] - half
+    lower[:, 1 : 2 * n : 2] = corridor.l_min[rows.rear] + half
+    upper[:, 1 : 2 * n : 2] = corridor.l_max[rows.rear] - half
+    lower[:, 2 * n : 4 * n] = -rows.rate
+    upper[:, 2 * n : 4 * n] = rows.rate
+    lower[:, 4 * n :] = ddl_bounds[0][rows.station]
+    upper[:, 4 * n :] = ddl_bounds[1][rows.station]
     centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
-    return HorizonBounds(lower=lower, upper=upper, l_ref=centre[k + np.arange(1, n + 1)])
+    return HorizonBounds(lower=lower, upper=upper, l_ref=centre[rows.station])
 
 
 def smoothed_reference(centre: FloatArray, window: int) -> FloatArray:
@@ -349,25 +373,28 @@ def receding_horizon(
     inputs = np.zeros(n + 1)
     states[0] = x_start
     iterations = 0
+    # the loop below runs N times a cycle: its matrix-vector products are ndarray.dot, the
+    # same BLAS call as the @ operator, with less overhead
+    A, B, Fx, Mx = mpc.A, mpc.B, mpc.Fx, mpc.Mx
     for k in range(n):
         x = states[k]
-        shift = mpc.Mx @ x
-        f = mpc.Fx @ x - f_ref[k]
+        shift = Mx.dot(x)
+        f = Fx.dot(x) - f_ref[k]
         lower, upper = bounds.lower[k], bounds.upper[k]
         if k == 0 and _violates_first_rows(mpc, x, lower, upper):
             lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
-        result = backend.solve(f, lower - shift, upper - shift)
-        iterations += result.iterations
-        if result.x is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
+        u, its = backend.solve(f, lower - shift, upper - shift)
+        iterations += its
+        if u is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
             lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
-            result = backend.solve(f, lower - shift, upper - shift)
-            iterations += result.iterations
-        if result.x is None:
+            u, its = backend.solve(f, lower - shift, upper - shift)
+            iterations += its
+        if u is None:
             return RecedingResult(path=None, solves=k + 1, iterations=iterations)
-        inputs[k] = result.x[0]
-        states[k + 1] = mpc.A @ x + mpc.B * inputs[k]
+        inputs[k] = u[0]
+        states[k + 1] = A.dot(x) + B * inputs[k]
     s = corridor.s[0] + mpc.ds * np.arange(n + 1)
     path = RefinedPath(
         s=s, l=states[:, 0].copy(), dl=states[:, 1].copy(), ddl=states[:, 2].copy(), dddl=inputs

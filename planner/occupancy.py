@@ -18,18 +18,24 @@ def station_overlap(s: FloatArray, ds: float, boxes: BoxAlongPath) -> BoolArray:
     return (s + half > boxes.s_min) & (s - half < boxes.s_max)
 
 
-def occupancy(s: FloatArray, l: FloatArray, ds: float, dl: float, boxes: BoxAlongPath) -> BoolArray:
+def occupancy(
+    s: FloatArray, l: FloatArray, ds: float, dl: float, boxes: BoxAlongPath,
+    rows: BoolArray | None = None,
+) -> BoolArray:
     """Eq. 4: cell (i, j) is occupied when it intersects some obstacle box (strictly).
 
     Returns an (n_stations, n_lateral) boolean array. An empty obstacle set gives all False.
+    ``rows`` is :func:`station_overlap` when the caller has it; only the boxes that overlap
+    some station are tested against the cells.
     """
     occupied = np.zeros((s.size, l.size), dtype=bool)
-    if boxes.s_min.shape[0] == 0:
+    rows = station_overlap(s, ds, boxes) if rows is None else rows
+    met = np.flatnonzero(rows.any(axis=1))
+    if met.size == 0:
         return occupied
-    rows = station_overlap(s, ds, boxes)
     half = 0.5 * dl
-    lo = boxes.l_min[:, :, None]
-    hi = boxes.l_max[:, :, None]
+    lo = boxes.l_min[met, :, None]
+    hi = boxes.l_max[met, :, None]
     cols = (l + half > lo) & (l - half < hi)
-    np.any(rows[:, :, None] & cols, axis=0, out=occupied)
+    np.any(rows[met, :, None] & cols, axis=0, out=occupied)
     return occupied

@@ -7,8 +7,7 @@ the vectors f, lower, upper. Both back ends return the same minimiser to solver 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import daqp
 import numpy as np
@@ -18,9 +17,10 @@ from planner.records import FloatArray, PlannerInputError
 _OSQP_RHO = 0.1  # OSQP's default step size, where every solve starts
 
 
-@dataclass(frozen=True, eq=False)
-class QpResult:
-    """Minimiser (None when the solver failed or the problem is infeasible) and iterations."""
+class QpResult(NamedTuple):
+    """Minimiser (None when the solver failed or the problem is infeasible) and iterations.
+    (A named tuple: one is made per receding step, and it is cheaper to make than a frozen
+    dataclass.)"""
 
     x: FloatArray | None
     iterations: int
@@ -78,20 +78,18 @@ class DaqpBackend:
 
         Crossed bounds (an empty corridor) are reported infeasible without calling DAQP.
         """
-        if np.any(lower > upper):
-            return QpResult(x=None, iterations=0)
+        if (lower > upper).any():
+            return QpResult(None, 0)
         self._upper[self._n :] = upper
         self._lower[self._n :] = lower
         self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
         x, _, flag, info = self._model.solve()
-        ok = flag == 1 and x is not None
-        if not ok:
-            # an infeasible solve leaves state in the workspace that the next update does not
-            # clear (the next solve would then differ from a solve from scratch): start anew
-            self._model = self._set_up()
-        return QpResult(
-            x=np.asarray(x, dtype=float) if ok else None, iterations=int(info["iterations"])
-        )
+        if flag == 1 and x is not None:
+            return QpResult(x, info["iterations"])
+        # an infeasible solve leaves state in the workspace that the next update does not
+        # clear (the next solve would then differ from a solve from scratch): start anew
+        self._model = self._set_up()
+        return QpResult(None, info["iterations"])
 
 
 class OsqpBackend:
