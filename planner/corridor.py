@@ -122,16 +122,16 @@ def rate_limited_bounds(
         return (np.minimum.accumulate(lo_from) + reach,
                 np.maximum.accumulate(hi_from) - reach)
     # both ways limited: a scalar recurrence over a few dozen stations on plain floats
-    steps = np.diff(reach).tolist()
-    target_lo, target_hi = l_min.tolist(), l_max.tolist()
-    lo, hi = [float(start[0])], [float(start[1])]
-    for j, step in enumerate(steps, start=1):
-        a, b = lo[-1] - step, lo[-1] + step
-        v = target_lo[j]
-        lo.append(a if v < a else b if v > b else v)
-        a, b = hi[-1] - step, hi[-1] + step
-        v = target_hi[j]
-        hi.append(a if v < a else b if v > b else v)
+    low, high = float(start[0]), float(start[1])
+    lo, hi = [low], [high]
+    for step, v, w in zip(np.diff(reach).tolist(), l_min[1:].tolist(), l_max[1:].tolist(),
+                          strict=True):
+        a, b = low - step, low + step
+        low = a if v < a else b if v > b else v
+        a, b = high - step, high + step
+        high = a if w < a else b if w > b else w
+        lo.append(low)
+        hi.append(high)
     return np.array(lo), np.array(hi)
 
 
