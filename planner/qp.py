@@ -7,20 +7,20 @@ the vectors f, lower, upper. Both back ends return the same minimiser to solver 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import daqp
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from planner.records import FloatArray, PlannerInputError
 
+_OSQP_RHO = 0.1  # OSQP's default step size, where every solve starts
 
-@dataclass(frozen=True, eq=False)
-class QpResult:
-    """Minimiser (None when the solver failed or the problem is infeasible) and iterations."""
+
+class QpResult(NamedTuple):
+    """Minimiser (None when the solver failed or the problem is infeasible) and iterations.
+    (A named tuple: one is made per receding step, and it is cheaper to make than a frozen
+    dataclass.)"""
 
     x: FloatArray | None
     iterations: int
@@ -78,24 +78,23 @@ class DaqpBackend:
 
         Crossed bounds (an empty corridor) are reported infeasible without calling DAQP.
         """
-        if np.any(lower > upper):
-            return QpResult(x=None, iterations=0)
+        if (lower > upper).any():
+            return QpResult(None, 0)
         self._upper[self._n :] = upper
         self._lower[self._n :] = lower
         self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
         x, _, flag, info = self._model.solve()
-        ok = flag == 1 and x is not None
-        if not ok:
-            # an infeasible solve leaves state in the workspace that the next update does not
-            # clear (the next solve would then differ from a solve from scratch): start anew
-            self._model = self._set_up()
-        return QpResult(
-            x=np.asarray(x, dtype=float) if ok else None, iterations=int(info["iterations"])
-        )
+        if flag == 1 and x is not None:
+            return QpResult(x, info["iterations"])
+        # an infeasible solve leaves state in the workspace that the next update does not
+        # clear (the next solve would then differ from a solve from scratch): start anew
+        self._model = self._set_up()
+        return QpResult(None, info["iterations"])
 
 
 class OsqpBackend:
-    """OSQP, set up once; each solve updates q, l, u and warm starts from the last solution.
+    """OSQP, set up once; each solve updates q, l, u and starts from the last solution this
+    back end accepted, at the set-up rho (:class:`planner.osqp_workspace.OsqpWorkspace`).
 
     The condensed MPC Hessian is badly conditioned (about 5e7: early inputs act through the
     triple integrator for the whole horizon), which slows ADMM to thousands of iterations.
@@ -106,6 +105,11 @@ class OsqpBackend:
     """
 
     def __init__(self, H: FloatArray, M: FloatArray, u_max: float, eps: float) -> None:
+        # OSQP (with jinja2) and SciPy's sparse matrices load only when this back end is used
+        import scipy.sparse as sp
+
+        from planner.osqp_workspace import OsqpWorkspace
+
         n = H.shape[0]
         self._n = n
         self._lower = np.full(n + M.shape[0], -np.inf)
@@ -115,20 +119,19 @@ class OsqpBackend:
         self._l_inv = np.linalg.inv(np.linalg.cholesky(H))
         self._unwhiten = np.ascontiguousarray(self._l_inv.T)
         A = sp.csc_matrix(np.vstack([self._unwhiten, M @ self._unwhiten]))
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            P=sp.identity(n, format="csc"),
-            q=np.zeros(n),
-            A=A,
-            l=self._lower.copy(),
-            u=self._upper.copy(),
-            verbose=False,
+        self._workspace = OsqpWorkspace(
+            sp.identity(n, format="csc"),
+            A,
+            np.zeros(n),
+            self._lower.copy(),
+            self._upper.copy(),
+            _OSQP_RHO,
             eps_abs=eps,
             eps_rel=eps,
             polishing=False,
-            warm_starting=True,
             max_iter=20000,
         )
+        self._start: tuple[FloatArray, FloatArray] | None = None
 
     def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
         """One OSQP solve; anything but status ``solved`` counts as a failure.
@@ -140,9 +143,10 @@ class OsqpBackend:
             return QpResult(x=None, iterations=0)
         self._lower[self._n :] = lower
         self._upper[self._n :] = upper
-        self._solver.update(q=self._l_inv @ f, l=self._lower, u=self._upper)
-        result = self._solver.solve(raise_error=False)
+        result = self._workspace.solve(self._l_inv @ f, self._lower, self._upper, self._start)
         ok = result.info.status == "solved"
+        if ok:
+            self._start = (result.x, result.y)
         return QpResult(
             x=self._unwhiten @ result.x if ok else None, iterations=int(result.info.iter)
         )
