@@ -34,10 +34,13 @@ The planner's stop request (a ``blocked`` plan's ``stop_s``, the first station i
 pass at the ego's current speed) is honoured through the targets that cause it: every target
 ahead whose predicted station when the ego reaches ``stop_s`` lies within
 ``0.5 length + ego front + time_headway * v`` of ``stop_s`` becomes a leader at its real gap
-and speed, braking at most ``comfort_decel`` for it. So a plan blocked behind a slower car in
-the next lane, which the planner may not pass on the right, makes the ego follow that car; a
-target in the ego's path is a leader in its own right, without that bound. A stop point no
-target explains is a standing leader at ``stop_s``, also braking at most ``comfort_decel``,
+and speed, braking as hard as :meth:`LeaderSelector.braking_bound` allows. So a plan blocked
+behind a slower car in the next lane, which the planner may not pass on the right, makes the
+ego follow that car, and a plan blocked by a car cutting in from the next lane brakes as soon
+as the planner predicts it, before the car's footprint reaches the ego's path (regression
+case 372: capped at ``comfort_decel`` this braking left a 20 m/s closing speed on a cut-in
+47 m ahead until the footprint test engaged 1.1 s later). A stop point no target explains
+is a standing leader at ``stop_s``, braking at most ``comfort_decel``,
 and not at all while a target closes in from behind (:func:`closing_from_behind`).
 The request is held ``hold_time`` after the last blocked plan, so a plan flickering between
 blocked and ok does not switch the brake on and off.
@@ -161,7 +164,8 @@ class LeaderSelector:
                 continue
             gap = target.s - ego.s - ego.front - 0.5 * target.spec.length
             if tid in self._blocking and gap > 0.0:
-                out.append(Leader(gap, target.vs, c.comfort_decel))  # and maybe in the path
+                # and maybe in the path
+                out.append(Leader(gap, target.vs, self.braking_bound(gap, ego.speed, target.vs)))
             if gap > reach:
                 continue
             clearance = self._clearance(path, target, ego, gap)

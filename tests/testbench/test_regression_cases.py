@@ -13,25 +13,11 @@ from testbench.run import execute
 from vehicle.factory import make_vehicle
 
 CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
-# Still failing on this branch, for reasons outside the driver (README section
-# "Reliability"): the baseline starts a lane change to pass a braking cut-in while a faster
-# car approaches in the target lane, is blocked, and brakes during the swerve; with Stanley
-# the car behind hits it. 372: while the proposed planner overtakes in the left lane, T4
-# changes lanes into it 36 m ahead, 12 m/s slower; the quintic lane change is predicted too
-# late (the planner branch predicts lane-changing targets). Needs the planner branch (and
-# ABS from the vehicle branch).
-OTHER_BRANCHES = {("case_074", "baseline", "stanley"), ("case_372", "proposed", "pure-pursuit"),
-                  ("case_372", "proposed", "stanley")}
-
-
 def _params():
     for case in CASES:
         for planner in ("proposed", "baseline"):
             for controller in ("pure-pursuit", "stanley"):
-                marks = [pytest.mark.xfail(reason="needs the planner and vehicle branches",
-                                           strict=True)] if (
-                    (case.stem, planner, controller) in OTHER_BRANCHES) else []
-                yield pytest.param(case, planner, controller, marks=marks,
+                yield pytest.param(case, planner, controller,
                                    id=f"{case.stem}-{planner}-{controller}")
 
 
