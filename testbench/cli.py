@@ -189,21 +189,28 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
     if not 1.0 <= args.duration <= scenarios.MAX_DURATION:
         raise UsageError(f"testbench fuzz: --duration: expected 1..{scenarios.MAX_DURATION:g} s,"
                          f" got {args.duration:g}")
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("testbench fuzz: --workers sizes the embedded cluster; with "
+                         "--scheduler the cluster's own workers run the campaign")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise UsageError(f"testbench fuzz: --workers: expected 1..1024, got {args.workers}")
     out = prepare_out_dir(Path(args.out))
     paths = campaign.write_scenarios(args.n, args.seed, out / "scenarios",
                                      FuzzSettings(duration=args.duration))
     runs = campaign.run_list(paths, args.planner or list(SHIPPED),
-                             args.controller or list(CONTROLLERS), args.vehicle, out / "runs")
+                             args.controller or list(CONTROLLERS), args.vehicle)
     sys.stderr.write(f"fuzz: {len(paths)} scenarios in {out / 'scenarios'}, {len(runs)} runs\n")
-    records = campaign.execute_runs(runs, args.workers)
-    campaign.write_results(out / "results.csv", records)
-    for key, counts in campaign.outcome_counts(records).items():
+    records = campaign.execute(runs, out / "runs", args.workers, args.scheduler)
+    campaign.write_results(out / "results.csv", runs, records, out / "runs")
+    for key, counts in campaign.outcome_counts(runs, records).items():
         print(f"{key:26s} " + ", ".join(f"{status} {n}" for status, n in sorted(counts.items())))
     for r in records:
         if r.status != "completed":
-            print(f"{r.status}: {r.spec.scenario.stem} {r.spec.planner}/{r.spec.controller}: "
-                  f"{r.message}")
+            print(f"{r.status}: {r.run_id}: {r.message}")
     print(f"results written to {out / 'results.csv'}")
+    if len(records) < len(runs):
+        print(f"interrupted: {len(runs) - len(records)} runs did not finish")
+        return EXIT_RUN_FAILED
     return EXIT_OK if all(r.status == "completed" for r in records) else EXIT_RUN_FAILED
 
 
@@ -361,7 +368,10 @@ def build_parser() -> argparse.ArgumentParser:
     fuzz.add_argument("n", type=int, metavar="N")
     fuzz.add_argument("--seed", type=int, default=0)
     fuzz.add_argument("--out", default="runs/fuzz")
-    fuzz.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    fuzz.add_argument("--workers", type=int, default=None,
+                      help="embedded Dask cluster's worker processes (default: one per core)")
+    fuzz.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                      help="a running Dask scheduler, tcp://HOST:PORT")
     fuzz.add_argument("--duration", type=float, default=30.0, help="simulated seconds each")
     fuzz.add_argument("--planner", action="append",
                       help="repeat for several (default: all)")

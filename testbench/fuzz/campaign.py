@@ -1,53 +1,29 @@
 """A fuzz campaign: scenario files, the list of runs, their execution and the outcome counts.
 
-:func:`execute_runs` is the one place that runs the list; it calls
-:func:`testbench.run.execute` once per run, in this process or in a pool of worker
-processes. Its signature is what a sweep engine needs to take over::
-
-    execute_runs(runs: Sequence[RunSpec], workers: int = 1) -> list[RunRecord]
-
-Each run is a pure function of its :class:`RunSpec` (scenario file, planner, controller,
-vehicle, run folder), so the results do not depend on the number of workers. A run that
-raises (a crash: a bug, never the scenario's fault) becomes a record with status ``crash``
-and the exception's last line as its message.
+The runs go through the sweep engine (:func:`testbench.sweep.cluster.execute_runs`, Dask
+distributed: an embedded local cluster, or a running scheduler by address), each as a
+:class:`testbench.sweep.runs.RunSpec` whose document is the generated scenario file with the
+campaign's vehicle in its ``[vehicle]`` table. Each run is a pure function of its spec, so the
+results do not depend on the number of workers. A run that raises (a bug, never the
+scenario's fault) becomes a row with the sweep's status ``error`` and the exception's text;
+a run whose worker dies twice becomes ``worker_lost``.
 """
 
 from __future__ import annotations
 
 import csv
-import traceback
+import tomllib
 from collections import Counter
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from testbench.fuzz.generator import FuzzSettings, generate
+from testbench.sweep.cluster import execute_runs
+from testbench.sweep.runs import RunSpec
+from testbench.sweep.task import RunResult
 
-CRASH = "crash"
 RESULT_METRICS = ("min_gap_m", "road_edge_excess_max_m", "heading_error_max_rad",
                   "side_slip_max_rad", "minimal_risk_time_s", "sim_time_s")
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of the campaign."""
-
-    scenario: Path
-    planner: str
-    controller: str
-    vehicle: str
-    out_dir: Path
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """How one run ended."""
-
-    spec: RunSpec
-    status: str
-    message: str
-    metrics: dict[str, float | int] = field(default_factory=dict)
 
 
 def write_scenarios(n: int, seed: int, folder: Path, settings: FuzzSettings) -> list[Path]:
@@ -65,59 +41,51 @@ def write_scenarios(n: int, seed: int, folder: Path, settings: FuzzSettings) -> 
 
 
 def run_list(scenarios: Sequence[Path], planners: Sequence[str], controllers: Sequence[str],
-             vehicle: str, runs_dir: Path) -> list[RunSpec]:
-    """Every scenario x planner x controller, each with its own run folder."""
-    return [RunSpec(path, planner, controller, vehicle,
-                    runs_dir / path.stem / f"{planner}-{controller}")
-            for path in scenarios for planner in planners for controller in controllers]
+             vehicle: str) -> list[RunSpec]:
+    """Every scenario x planner x controller, with run id ``<scenario>-<planner>-<controller>``
+    (its run folder's name)."""
+    runs = []
+    for path in scenarios:
+        document = tomllib.loads(path.read_text())
+        document["vehicle"] = {**document.get("vehicle", {}), "kind": vehicle}
+        runs.extend(RunSpec(f"{path.stem}-{planner}-{controller}", path.stem, path, document,
+                            {}, planner, controller, vehicle)
+                    for planner in planners for controller in controllers)
+    return runs
 
 
-def run_one(spec: RunSpec) -> RunRecord:
-    """Execute one run through :func:`testbench.run.execute`."""
-    from testbench import scenario as scenarios
-    from testbench.run import execute
-    from vehicle.factory import make_vehicle
-
-    try:
-        scenario = scenarios.load(str(spec.scenario))
-        vehicle = make_vehicle(spec.vehicle, None)
-        try:
-            outcome = execute(scenario, spec.planner, vehicle, spec.vehicle, spec.controller,
-                              spec.out_dir)
-        finally:
-            vehicle.close()
-    except Exception as exc:
-        last = traceback.format_exception_only(exc)[-1].strip()
-        return RunRecord(spec, CRASH, last)
-    return RunRecord(spec, outcome.status, outcome.message, outcome.metrics)
+def execute(runs: Sequence[RunSpec], runs_dir: Path, workers: int | None = None,
+            scheduler: str | None = None) -> tuple[RunResult, ...]:
+    """Execute the runs on Dask into ``runs_dir``; the results in run order (a Ctrl-C leaves
+    out the runs that did not finish)."""
+    order = {run.run_id: i for i, run in enumerate(runs)}
+    execution = execute_runs(runs, runs_dir, workers=workers, scheduler=scheduler)
+    return tuple(sorted(execution.results, key=lambda r: order[r.run_id]))
 
 
-def execute_runs(runs: Sequence[RunSpec], workers: int = 1) -> list[RunRecord]:
-    """Run every spec (sequentially, or in ``workers`` processes); records in input order."""
-    if workers <= 1:
-        return [run_one(spec) for spec in runs]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(run_one, runs))
-
-
-def write_results(path: Path, records: Sequence[RunRecord]) -> None:
-    """``results.csv``: one row per run with its status and the detection metrics."""
+def write_results(path: Path, runs: Sequence[RunSpec], results: Sequence[RunResult],
+                  runs_dir: Path) -> None:
+    """``results.csv``: one row per finished run with its status and the detection
+    metrics."""
+    by_id = {run.run_id: run for run in runs}
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["scenario", "planner", "controller", "vehicle", "status", *RESULT_METRICS,
                          "message", "run_dir"])
-        for r in records:
-            writer.writerow([r.spec.scenario.stem, r.spec.planner, r.spec.controller,
-                             r.spec.vehicle, r.status,
+        for r in results:
+            run = by_id[r.run_id]
+            writer.writerow([run.scenario, run.planner, run.controller, run.vehicle, r.status,
                              *(r.metrics.get(m, "") for m in RESULT_METRICS), r.message,
-                             str(r.spec.out_dir)])
+                             str(runs_dir / r.run_id)])
 
 
-def outcome_counts(records: Sequence[RunRecord]) -> dict[str, Counter[str]]:
+def outcome_counts(runs: Sequence[RunSpec], results: Sequence[RunResult]
+                   ) -> dict[str, Counter[str]]:
     """Status counts per ``planner/controller`` and in ``all``."""
+    by_id = {run.run_id: run for run in runs}
     counts: dict[str, Counter[str]] = {"all": Counter()}
-    for r in records:
-        key = f"{r.spec.planner}/{r.spec.controller}"
-        counts.setdefault(key, Counter())[r.status] += 1
+    for r in results:
+        run = by_id[r.run_id]
+        counts.setdefault(f"{run.planner}/{run.controller}", Counter())[r.status] += 1
         counts["all"][r.status] += 1
     return counts

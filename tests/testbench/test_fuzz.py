@@ -84,3 +84,12 @@ def test_ci_campaign_has_no_collision_departure_or_crash(tmp_path, capsys):
     assert code == 0
     assert "all                        completed 80" in printed
     assert len(list((out / "scenarios").glob("*.toml"))) == 20
+
+
+def test_fuzz_refuses_workers_with_a_scheduler_before_any_work(tmp_path, capsys):
+    out = tmp_path / "fuzz"
+    code = main(["fuzz", "2", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1",
+                 "--out", str(out)])
+    assert code == 2
+    assert "--workers sizes the embedded cluster" in capsys.readouterr().err
+    assert not out.exists()
