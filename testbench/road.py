@@ -41,7 +41,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 from scipy.spatial import cKDTree
 from scipy.special import fresnel
 
@@ -458,6 +457,8 @@ def fit_reference(x: FloatArray, y: FloatArray, spacing: float = FIT_SPACING
     on the vertex positions ``x(u) = x0 + int cos theta``, ``y(u) = y0 + int sin theta``,
     integrated on a grid of at most :data:`_FIT_GRID` m that holds every vertex and knot.
     """
+    from scipy.integrate import cumulative_trapezoid  # 0.17 s of imports, polyline roads only
+
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     keep = np.concatenate([[True], np.hypot(np.diff(x), np.diff(y)) > 1e-6])
