@@ -19,8 +19,9 @@ from planner.records import BoolArray, EgoFrenetState, FloatArray
 
 @dataclass(frozen=True, eq=False)
 class Clearance:
-    """Per evaluation point: ``gaps[o]`` the box-to-box distance to obstacle o [m] (0 when the
-    bare boxes touch) and ``collision`` whether any target is closer than the buffers."""
+    """Per evaluation point: ``gaps`` the box-to-box distance [m] (0 when the bare boxes touch)
+    to each obstacle that comes within ``reach`` of some point (the others are left out), and
+    ``collision`` whether any target is closer than the buffers."""
 
     gaps: tuple[FloatArray, ...]
     collision: BoolArray
@@ -42,6 +43,7 @@ def clearance(
     ego: EgoFrenetState,
     prediction: Prediction,
     buffers: ObstacleBuffers,
+    reach: float = np.inf,
 ) -> Clearance:
     """Gaps and collisions of the ego centred at (s, l) with :func:`ego_half_extents`
     ``half_extents``; ``l`` and the extents have any leading shape and a last axis matching
@@ -49,7 +51,9 @@ def clearance(
 
     A point collides when the longitudinal gap is below ``buffers.longitudinal(v)`` and the
     lateral gap below ``buffers.lateral`` at the same time (the target box inflated by the
-    buffers overlaps the ego box).
+    buffers overlaps the ego box). A target whose longitudinal gap exceeds ``reach`` (and
+    the longitudinal buffer) at every point is skipped: it can neither collide nor be
+    nearer than ``reach``.
     """
     s = np.asarray(s, dtype=float)
     ego_half_s, ego_half_l = half_extents
@@ -60,6 +64,8 @@ def clearance(
     for k in range(len(prediction.tracks)):
         s_min, s_max, l_min, l_max = boxes.s_min[k], boxes.s_max[k], boxes.l_min[k], boxes.l_max[k]
         gap_s = np.abs(s - 0.5 * (s_min + s_max)) - (0.5 * (s_max - s_min) + ego_half_s)
+        if gap_s.min() >= max(reach, buffer_s):
+            continue
         gap_l = np.abs(l - 0.5 * (l_min + l_max)) - (0.5 * (l_max - l_min) + ego_half_l)
         gaps.append(np.hypot(np.maximum(gap_s, 0.0), np.maximum(gap_l, 0.0)))
         collision |= (gap_s < buffer_s) & (gap_l < buffers.lateral)

@@ -47,6 +47,7 @@ from planner.records import EgoFrenetState, FloatArray, LaneLayout, PlanningInpu
 
 IntArray = NDArray[np.int64]
 _MIN_LEVEL_STEP = 1.0  # [m] Apollo's kMinAllowedSampleStep
+RISK_NEGLIGIBLE = 60.0  # [m] past risk_distance, a target's risk cost is left out
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,7 +162,27 @@ def lateral_samples(
     grid = (anchors[:, None] + spacing * np.arange(k_lo, k_hi + 1)[None, :]).ravel()
     grid = np.sort(grid[(grid >= low - 1e-9) & (grid <= high + 1e-9)])
     keep = np.concatenate(([True], np.diff(grid) > 1e-9))  # lanes share their boundary points
-    return grid[keep]
+    return _thinned(grid[keep], anchors, spacing)
+
+
+def _thinned(grid: FloatArray, anchors: FloatArray, spacing: float) -> FloatArray:
+    """``grid`` (sorted) without points closer than half a ``spacing`` to the previous one,
+    a lane centre taking the place of a neighbour that is not one. Lanes of equal width put
+    every lane's points on one grid, which this leaves as it is; lanes of unequal width (a
+    recorded road) would otherwise interleave one grid per lane, several times as many
+    samples as the step asks for (369 instead of 109 on the six lanes of CommonRoad's
+    US 101 scenario, and the DP's cost grows with their square)."""
+    kept: list[float] = []
+    centre = [bool(np.min(np.abs(anchors - p)) < 1e-9) for p in grid.tolist()]
+    kept_centre: list[bool] = []
+    for p, is_centre in zip(grid.tolist(), centre, strict=True):
+        if kept and p - kept[-1] < 0.5 * spacing:
+            if is_centre and not kept_centre[-1]:
+                kept[-1], kept_centre[-1] = p, True
+            continue
+        kept.append(p)
+        kept_centre.append(is_centre)
+    return np.array(kept)
 
 
 def build_lattice(
@@ -324,7 +345,10 @@ def level_edge_costs(
         shapes = edge_shapes(lattice, level, inp, config)
     s = lattice.level_s[level] + shapes.sigma
     prediction = Prediction.of(inp.obstacles, inp.lanes, config.prediction)
-    near = clearance(s, shapes.l, shapes.half_extents, inp.ego, prediction, config.buffers)
+    # a target farther than risk_distance + RISK_NEGLIGIBLE adds at most risk_cost *
+    # expit(-60) ~ 2e-25 per unit of weight: nothing the DP's comparison of edges can see
+    near = clearance(s, shapes.l, shapes.half_extents, inp.ego, prediction, config.buffers,
+                     reach=dp.risk_distance + RISK_NEGLIGIBLE)
     cost = shapes.path_cost
     for gap in near.gaps:
         cost = cost + dp.risk_cost * (expit(dp.risk_distance - gap) @ shapes.weights)
