@@ -55,6 +55,24 @@ def test_samples_get_finer_at_low_speed():
     np.testing.assert_allclose(np.diff(lattice.samples), 3.5 / 18, rtol=1e-9)
 
 
+def test_lanes_of_unequal_width_keep_one_sample_grid():
+    # a recorded road: centres 0, 3.3, 6.9, 10.3 (widths 3.3-3.6 m, mean 3.433 m), 5 m/s:
+    # spacing 3.433 / 18 = 0.191 m; one grid per lane would interleave four grids
+    lanes = LaneLayout(l_right=-1.65, l_left=12.05, lane_width=13.7 / 4,
+                       lane_centers=(0.0, 3.3, 6.9, 10.3), reference_l=0.0)
+    ego = EgoFrenetState(s=0.0, l=0.0, dl=0.0, ddl=0.0, speed=5.0)
+    samples = build_lattice(ego, lanes, BaselineConfig(), 100.0).samples
+    spacing = lanes.lane_width / 18
+    assert np.diff(samples).min() >= 0.5 * spacing
+    assert np.diff(samples).max() < 1.5 * spacing
+    for centre in lanes.lane_centers:  # every lane centre is a sample
+        assert np.min(np.abs(samples - centre)) < 1e-9
+    # the road's edges less half the ego's width and the 0.2 m buffer, one step each
+    inset = 0.5 * BaselineConfig().ego.width + 0.2
+    usable = (12.05 - inset) - (-1.65 + inset)
+    assert abs(len(samples) - (usable / spacing + 1)) <= 4
+
+
 def test_one_edge_cost_recomputed_independently():
     dp = DpPathConfig(risk_cost=0.0, end_l_cost=0.0)
     config = BaselineConfig(dp=dp)
