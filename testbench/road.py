@@ -39,12 +39,15 @@ import bisect
 import itertools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.special import fresnel
 
 from planner.records import FloatArray, LaneLayout
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 TABLE_SPACING = 1.0  # [m] spacing of the exact reference-line table
 _LINEAR_SHARPNESS = 1e-12  # [1/m²] below this a segment is treated as an arc
@@ -218,7 +221,7 @@ class Road:
         self._tab_x = table.x.tolist()
         self._tab_y = table.y.tolist()
         self._tab_th = table.theta.tolist()
-        self._tree = cKDTree(np.column_stack([table.x, table.y]))
+        self._tree: cKDTree | None = None  # the table's KD-tree, built on the first to_frenet
 
     def lanes(self, ego_lane: int, at: tuple[float, float] | None = None) -> LaneLayout:
         """The lane layout for an ego whose reference lane is ``ego_lane``.
@@ -355,6 +358,10 @@ class Road:
         """Frenet (s, l) of world points (vectorised): KD-tree seed, then Newton steps."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
+        if self._tree is None:  # SciPy's spatial module costs 0.2 s of imports: only when used
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(np.column_stack([self._table.x, self._table.y]))
         _, j = self._tree.query(np.column_stack([x.ravel(), y.ravel()]))
         s = self._table.s[j].reshape(x.shape)
         for _ in range(_NEWTON_ITERATIONS):
