@@ -36,7 +36,10 @@ ahead whose predicted station when the ego reaches ``stop_s`` lies within
 ``0.5 length + ego front + time_headway * v`` of ``stop_s`` becomes a leader at its real gap
 and speed, braking as hard as :meth:`LeaderSelector.braking_bound` allows (at most
 ``comfort_decel`` while its gap is below ``min_gap``: a car level with the ego in the next
-lane, which a hard brake would not make safer). So a plan blocked
+lane, which a hard brake would not make safer), and not at all while a target closes in
+from behind (:func:`closing_from_behind`; fuzz scenario 141 of seed 2026: a truck changing
+into the ego's new lane from behind blocked the plan, the stop was explained by a car two
+lanes to the right, and braking for it got the ego hit from behind). So a plan blocked
 behind a slower car in the next lane, which the planner may not pass on the right, makes the
 ego follow that car, and a plan blocked by a car cutting in from the next lane brakes as soon
 as the planner predicts it, before the car's footprint reaches the ego's path (regression
@@ -165,7 +168,7 @@ class LeaderSelector:
                 self._last_in_path.pop(tid, None)
                 continue
             gap = target.s - ego.s - ego.front - 0.5 * target.spec.length
-            if tid in self._blocking and gap > 0.0:  # and maybe in the path
+            if tid in self._blocking and gap > 0.0 and not rear_threat:  # maybe in the path
                 # a car level with the ego (within min_gap) is not fallen in behind at once
                 bound = (self.braking_bound(gap, ego.speed, target.vs) if gap > c.min_gap
                          else c.comfort_decel)

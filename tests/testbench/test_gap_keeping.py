@@ -74,8 +74,8 @@ def test_a_lane_changing_target_counts_before_it_arrives():
 
 def test_stop_requests_become_the_targets_that_cause_them_or_a_standing_point():
     # reaching s = 150 takes 5 s; the car in the next lane is then at 100 + 15 x 5 = 175 m,
-    # within 2.45 + 2.1 + 1.5 x 30 = 49.55 m of the stop point: it is followed, braking at
-    # most comfort_decel for it
+    # within 2.45 + 2.1 + 1.5 x 30 = 49.55 m of the stop point: it is followed (falling in
+    # behind it takes 15² / (2 x 90.45) = 1.24 m/s², so the bound is comfort_decel)
     beside = _target(100.0, lane=1, kmh=54.0)
     leaders = LeaderSelector(CFG).leaders(0.0, _plan(stop_s=150.0), [beside], EGO)
     assert [(ld.gap, ld.speed, ld.max_decel) for ld in leaders] == [
@@ -87,6 +87,25 @@ def test_stop_requests_become_the_targets_that_cause_them_or_a_standing_point():
     assert selector.leaders(1.1, _plan(), [], EGO) == []
     # and not while a target closes in from behind
     assert LeaderSelector(CFG).leaders(0.0, _plan(stop_s=150.0), [], EGO,
+                                       rear_threat=True) == []
+
+
+def test_a_target_that_explains_a_stop_is_braked_for_as_hard_as_falling_in_behind_needs():
+    # 40 m ahead in the next lane at 15 m/s, the stop at 80 m (reached in 2.67 s, when the
+    # car is at 80 m): gap 40 - 2.1 - 2.45 = 35.45 m, falling in 5 m behind it from a
+    # closing speed of 15 m/s takes 225 / (2 x 30.45) = 3.69 m/s², bound 1.5 x that = 5.54
+    cutting_in = _target(40.0, lane=1, kmh=54.0)
+    leaders = LeaderSelector(CFG).leaders(0.0, _plan(stop_s=80.0), [cutting_in], EGO)
+    assert [(ld.gap, ld.max_decel) for ld in leaders] == [
+        (pytest.approx(35.45), pytest.approx(1.5 * 225.0 / (2.0 * 30.45)))]
+    # level with the ego (gap 8 - 4.55 = 3.45 m < min_gap): at most comfort_decel
+    level = _target(8.0, lane=1, kmh=54.0)
+    leaders = LeaderSelector(CFG).leaders(0.0, _plan(stop_s=48.0), [level], EGO)
+    assert [(ld.gap, ld.max_decel) for ld in leaders] == [
+        (pytest.approx(3.45), CFG.comfort_decel)]
+    # while a target closes in from behind, a car that only explains the stop (it is not in
+    # the ego's path) is not braked for: braking would invite the rear-end collision
+    assert LeaderSelector(CFG).leaders(0.0, _plan(stop_s=80.0), [cutting_in], EGO,
                                        rear_threat=True) == []
 
 
