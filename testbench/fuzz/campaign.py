@@ -17,6 +17,7 @@ from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
+from testbench import scenario as scenario_files
 from testbench.fuzz.generator import FuzzSettings, generate
 from testbench.sweep.cluster import execute_runs
 from testbench.sweep.runs import RunSpec
@@ -43,11 +44,13 @@ def write_scenarios(n: int, seed: int, folder: Path, settings: FuzzSettings) -> 
 def run_list(scenarios: Sequence[Path], planners: Sequence[str], controllers: Sequence[str],
              vehicle: str) -> list[RunSpec]:
     """Every scenario x planner x controller, with run id ``<scenario>-<planner>-<controller>``
-    (its run folder's name)."""
+    (its run folder's name). Each document is validated here, with the vehicle in it, so a
+    wrong ``vehicle`` is a :class:`testbench.scenario.ScenarioError` before any run starts."""
     runs = []
     for path in scenarios:
         document = tomllib.loads(path.read_text())
         document["vehicle"] = {**document.get("vehicle", {}), "kind": vehicle}
+        scenario_files.parse(document, path)
         runs.extend(RunSpec(f"{path.stem}-{planner}-{controller}", path.stem, path, document,
                             {}, planner, controller, vehicle)
                     for planner in planners for controller in controllers)

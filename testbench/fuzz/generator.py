@@ -160,7 +160,7 @@ def _candidate(rng: np.random.Generator, name: str, kind: str, settings: FuzzSet
             if same_side and rng.random() < 0.3:
                 extra.append(f"lane_changes = [{{ to_lane = {int(rng.choice(same_side))}, "
                              f"duration = {rng.uniform(3.0, 6.0):.1f}, at_time = "
-                             f"{rng.uniform(1.0, settings.duration - 5.0):.1f} }}]")
+                             f"{rng.uniform(1.0, max(1.5, settings.duration - 5.0)):.1f} }}]")
             count = int(rng.integers(2, 4)) if role == "platoon" else 1
             for j in range(min(count, n_max - len(targets))):
                 targets.append(_target(f"{tid}{'abc'[j] if count > 1 else ''}", lane,

@@ -93,3 +93,20 @@ def test_fuzz_refuses_workers_with_a_scheduler_before_any_work(tmp_path, capsys)
     assert code == 2
     assert "--workers sizes the embedded cluster" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_fuzz_refuses_an_unknown_vehicle_before_any_run(tmp_path, capsys):
+    out = tmp_path / "fuzz"
+    code = main(["fuzz", "2", "--vehicle", "nope", "--duration", "2", "--out", str(out)])
+    assert code == 2
+    assert "vehicle.kind: one of twotrack, twotrack-fmu" in capsys.readouterr().err
+    assert not (out / "runs").exists()
+
+
+def test_short_durations_generate():
+    # durations down to the command's 1 s limit (a lane change's time was drawn from
+    # [1, duration - 5] s, an empty interval below 6 s)
+    for duration in (1.0, 2.0, 5.0):
+        for index in range(30):
+            text = generate(0, index, FuzzSettings(duration=duration)).text
+            assert f"duration = {duration:g}" in text
