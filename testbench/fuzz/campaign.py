@@ -12,10 +12,13 @@ a run whose worker dies twice becomes ``worker_lost``.
 from __future__ import annotations
 
 import csv
+import sys
 import tomllib
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
+
+from tqdm import tqdm
 
 from testbench import scenario as scenario_files
 from testbench.fuzz.generator import FuzzSettings, generate
@@ -59,10 +62,25 @@ def run_list(scenarios: Sequence[Path], planners: Sequence[str], controllers: Se
 
 def execute(runs: Sequence[RunSpec], runs_dir: Path, workers: int | None = None,
             scheduler: str | None = None) -> tuple[RunResult, ...]:
-    """Execute the runs on Dask into ``runs_dir``; the results in run order (a Ctrl-C leaves
-    out the runs that did not finish)."""
+    """Execute the runs on Dask into ``runs_dir``, with a progress bar on stderr (runs done,
+    how many completed, ETA); the results in run order (a Ctrl-C leaves out the runs that
+    did not finish)."""
     order = {run.run_id: i for i, run in enumerate(runs)}
-    execution = execute_runs(runs, runs_dir, workers=workers, scheduler=scheduler)
+    bar = tqdm(total=len(runs), unit="run", file=sys.stderr, mininterval=0.5, desc="fuzz",
+               dynamic_ncols=True)
+    completed = [0]
+
+    def update(run: RunSpec, result: RunResult) -> None:
+        del run
+        completed[0] += result.status == "completed"
+        bar.update(1)
+        bar.set_postfix_str(f"completed {completed[0]} of {bar.n}")
+
+    try:
+        execution = execute_runs(runs, runs_dir, workers=workers, scheduler=scheduler,
+                                 on_result=update)
+    finally:
+        bar.close()
     return tuple(sorted(execution.results, key=lambda r: order[r.run_id]))
 
 

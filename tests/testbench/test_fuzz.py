@@ -74,7 +74,9 @@ def test_the_reference_driver_rejects_a_car_it_cannot_stop_for():
 def test_ci_campaign_has_no_collision_departure_or_crash(tmp_path, capsys):
     out = tmp_path / "fuzz"
     code = main(["fuzz", "20", "--seed", "11", "--duration", "8", "--out", str(out)])
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
+    assert "completed 80 of 80" in captured.err  # the progress bar's last state
     with (out / "results.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 80  # 20 scenarios x 2 planners x 2 drivers
