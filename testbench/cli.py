@@ -179,6 +179,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _one_cluster(args: argparse.Namespace, prefix: str, work: str) -> None:
+    """Refuse ``--workers`` (the embedded cluster's size) together with ``--scheduler``."""
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError(f"{prefix}--workers sizes the embedded cluster; with --scheduler the "
+                         f"cluster's own workers run the {work}")
+
+
 def cmd_fuzz(args: argparse.Namespace) -> int:
     """Generate N survivable random scenarios, run them, print the outcome counts."""
     from testbench.fuzz import campaign
@@ -189,9 +196,7 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
     if not 1.0 <= args.duration <= scenarios.MAX_DURATION:
         raise UsageError(f"testbench fuzz: --duration: expected 1..{scenarios.MAX_DURATION:g} s,"
                          f" got {args.duration:g}")
-    if args.scheduler is not None and args.workers is not None:
-        raise UsageError("testbench fuzz: --workers sizes the embedded cluster; with "
-                         "--scheduler the cluster's own workers run the campaign")
+    _one_cluster(args, "testbench fuzz: ", "campaign")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise UsageError(f"testbench fuzz: --workers: expected 1..1024, got {args.workers}")
     out = prepare_out_dir(Path(args.out))
@@ -250,9 +255,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Many runs from one sweep file on Dask distributed, with a verdict per run."""
     from testbench.sweep.command import SweepOptions, run_sweep
 
-    if args.scheduler is not None and args.workers is not None:
-        raise UsageError("--workers sizes the embedded cluster; with --scheduler the "
-                         "cluster's own workers run the sweep")
+    _one_cluster(args, "", "sweep")
     outcome = run_sweep(Path(args.sweep), SweepOptions(
         out=Path(args.out) if args.out else None, workers=args.workers,
         scheduler=args.scheduler, resume=args.resume, keep=args.keep, timeout=args.timeout))
