@@ -5,12 +5,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_helpers import run_into
 
 from testbench import scenario as sc_mod
 from testbench.metrics import PATH_FIGURES, TIMING_METRICS
-from testbench.run import execute
 from testbench.runfolder import REQUIRED_METRICS, load_run
-from vehicle.factory import make_vehicle
 
 SHORT = """
 name = "short_overtake"
@@ -37,11 +36,7 @@ def short_scenario(tmp_path_factory):
 
 
 def _run(scenario, kind, controller, out: Path):
-    vehicle = make_vehicle(kind)
-    try:
-        return execute(scenario, "proposed", vehicle, kind, controller, out)
-    finally:
-        vehicle.close()
+    return run_into(out, scenario, vehicle_kind=kind, controller=controller)
 
 
 @pytest.mark.slow

@@ -12,13 +12,14 @@ import crwriter
 import numpy as np
 import pytest
 from commonroad.common.file_reader import CommonRoadFileReader
+from run_helpers import run_into
 
 from testbench import scenario as scenarios
 from testbench.cli import main
 from testbench.commonroad import export_commonroad
 from testbench.cosim import TARGET_LOG_FIELDS, CoSimulation
 from testbench.road import fit_reference
-from testbench.run import execute, make_planner
+from testbench.run import make_planner
 from testbench.runfolder import load_run
 from testbench.traffic import Traffic
 from vehicle.factory import make_vehicle
@@ -122,12 +123,7 @@ def test_us101_closed_loop_plans_stay_on_the_road_and_any_hit_comes_from_behind(
 
 @pytest.mark.slow
 def test_us101_run_folder_records_the_goal_and_reports_draw_it(tmp_path):
-    vehicle = make_vehicle("twotrack-fmu")
-    try:
-        execute(scenarios.load(str(US101)), "proposed", vehicle, "twotrack-fmu", "stanley",
-                tmp_path / "run")
-    finally:
-        vehicle.close()
+    run_into(tmp_path / "run", scenarios.load(str(US101)))
     info = json.loads((tmp_path / "run" / "run.json").read_text())
     assert info["goal_reached"] is (info["goal_time_s"] is not None)
     if info["goal_reached"]:
@@ -413,12 +409,7 @@ def test_export_round_trip_gives_the_same_target_motion(tmp_path):
     toml = tmp_path / "cutin.toml"
     shipped = scenarios.shipped()["scenario3"].read_text()
     toml.write_text(shipped.replace("duration = 90.0", "duration = 30.0"))
-    vehicle = make_vehicle("twotrack-fmu")
-    try:
-        execute(scenarios.load(str(toml)), "proposed", vehicle, "twotrack-fmu", "stanley",
-                tmp_path / "first")
-    finally:
-        vehicle.close()
+    run_into(tmp_path / "first", scenarios.load(str(toml)))
     xml = tmp_path / "exported.xml"
     assert main(["export", str(tmp_path / "first"), "--to", "commonroad", str(xml)]) == 0
     assert main(["run", str(xml), "--out", str(tmp_path / "second")]) in (0, 1)

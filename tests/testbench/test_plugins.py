@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_helpers import run_into
 
 from planner.records import (
     EgoFrenetState,
@@ -26,9 +27,8 @@ from testbench import scenario as scenarios
 from testbench.cli import main
 from testbench.planner_guard import plan_problem
 from testbench.planners import BASELINE, PROPOSED, UnknownPlannerError, load_factory, registered
-from testbench.run import execute, make_planner
+from testbench.run import make_planner
 from testbench.runfolder import PLANS_NPZ
-from vehicle.factory import make_vehicle
 
 FIXTURES = Path(__file__).parent / "plugin_fixtures"
 SHORT = FIXTURES / "short_overtake.toml"
@@ -148,12 +148,7 @@ CYCLES = 221  # 22 s at 10 Hz, t = 0 included
 ])
 def test_a_misbehaving_planner_gets_status_error_and_a_safe_fallback(
         faulty, tmp_path, factory, every, first):
-    vehicle = make_vehicle("twotrack-fmu")
-    try:
-        outcome = execute(scenarios.load(str(SHORT)), f"faulty_planners:{factory}", vehicle,
-                          "twotrack-fmu", "stanley", tmp_path)
-    finally:
-        vehicle.close()
+    outcome = run_into(tmp_path, scenarios.load(str(SHORT)), f"faulty_planners:{factory}")
     info = json.loads((tmp_path / "run.json").read_text())
     assert outcome.status == "completed", outcome.message
     assert info["metrics"]["planner_error_cycles"] == CYCLES // every

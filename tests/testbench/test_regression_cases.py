@@ -7,12 +7,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from run_helpers import run_into
 
 from testbench import scenario as scenarios
-from testbench.run import execute
-from vehicle.factory import make_vehicle
 
 CASES = sorted((Path(__file__).parent / "regression_cases").glob("case_*.toml"))
+
+
 def _params():
     for case in CASES:
         for planner in ("proposed", "baseline"):
@@ -25,11 +26,7 @@ def _params():
 @pytest.mark.parametrize(("case", "planner", "controller"), list(_params()))
 def test_regression_case_is_survived(case, planner, controller, tmp_path):
     scenario = scenarios.load(str(case))
-    vehicle = make_vehicle("twotrack-fmu", None)
-    try:
-        outcome = execute(scenario, planner, vehicle, "twotrack-fmu", controller, tmp_path)
-    finally:
-        vehicle.close()
+    outcome = run_into(tmp_path, scenario, planner, controller=controller)
     m = outcome.metrics
     assert outcome.status == "completed", outcome.message
     assert m["collisions"] == 0 and m["off_road"] == 0 and m["loss_of_control"] == 0

@@ -6,12 +6,11 @@ import json
 import math
 
 import pytest
+from run_helpers import run_into
 
-from testbench.run import execute
 from testbench.runfolder import RUN_JSON, TIMESERIES_CSV
 from testbench.scenario import parse
 from testbench.sweep.criteria import KINDS, Criterion, check, judge
-from vehicle.factory import make_vehicle
 
 METRICS = {
     "collisions": 0, "min_gap_m": 2.5, "ttc_min_s": 3.0, "thw_min_s": 1.2,
@@ -96,11 +95,7 @@ def test_verdicts_on_a_real_run_folder_agree_with_its_time_series(tmp_path):
     import tomllib
 
     scenario = parse(tomllib.loads(SHORT), tmp_path / "short.toml")
-    vehicle = make_vehicle("twotrack")
-    try:
-        execute(scenario, "proposed", vehicle, "twotrack", "stanley", tmp_path / "run")
-    finally:
-        vehicle.close()
+    run_into(tmp_path / "run", scenario, vehicle_kind="twotrack")
     info = json.loads((tmp_path / "run" / RUN_JSON).read_text())
     with (tmp_path / "run" / TIMESERIES_CSV).open() as f:
         rows = list(csv.DictReader(f))
