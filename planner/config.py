@@ -352,6 +352,12 @@ class StitchConfig:
     ``road_anchored``: the plan starts at the station of a grid fixed to the road at or
     behind the ego (:func:`planner.stitching.anchored_start`), for both planners; False starts
     it at the ego, as the paper (and Apollo) do.
+
+    ``consistency_band`` [m]: a plan stitched to the previous one keeps its l within this
+    band of the previous plan's at the stations that reach into the first
+    ``consistency_window`` metres ahead of the ego, while the previous plan stays inside this
+    cycle's bounds for ``consistency_clear_time`` seconds of travel
+    (:func:`planner.stitching.consistency_band`); 0 turns the band off (the paper has none).
     """
 
     lateral_tolerance: float = 0.3
@@ -359,9 +365,18 @@ class StitchConfig:
     enabled: bool = True
     road_anchored: bool = True
     snap_to_measured: bool = False
+    consistency_band: float = 0.1
+    consistency_window: float = 30.0
+    consistency_clear_time: float = 3.0
 
     def __post_init__(self) -> None:
-        _require_positive(self, ("lateral_tolerance", "heading_tolerance"))
+        _require_positive(self, ("lateral_tolerance", "heading_tolerance", "consistency_window",
+                                 "consistency_clear_time"))
+        band = self.consistency_band
+        if not (isinstance(band, int | float) and math.isfinite(band) and band >= 0):
+            raise PlannerInputError(
+                f"StitchConfig.consistency_band is {band!r}; expected a finite number >= 0"
+            )
 
 
 @dataclass(frozen=True)

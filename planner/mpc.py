@@ -89,6 +89,7 @@ from planner.records import Corridor, FloatArray, PlannerInputError, RefinedPath
 # reached by the previous receding solve with that row active sits on the bound up to solver
 # accuracy, and deciding "outside" on that noise would change which rows get widened.
 _ON_BOUND = 1e-7
+_ROW_BLOCKS = 6  # row blocks of M: front, rear corners, Δl', Δl'', l'', l (the band)
 
 
 def system_matrices(ds: float) -> tuple[FloatArray, FloatArray]:
@@ -231,12 +232,13 @@ def condense(config: MpcConfig, geometry: EgoGeometry, ds: float) -> CondensedMp
     Fx = 2.0 * wg.T @ phi
     Fr = 2.0 * wg.T[:, 0::3]
     d1, d2 = geometry.d_front, geometry.d_rear
-    sel = np.zeros((5 * n, 3 * n))
-    sel_x0 = np.zeros((5 * n, 3))
+    sel = np.zeros((_ROW_BLOCKS * n, 3 * n))
+    sel_x0 = np.zeros((_ROW_BLOCKS * n, 3))
     for k in range(n):
         sel[2 * k, 3 * k : 3 * k + 2] = (1.0, d1)
         sel[2 * k + 1, 3 * k : 3 * k + 2] = (1.0, -d2)
         sel[4 * n + k, 3 * k + 2] = 1.0
+        sel[5 * n + k, 3 * k] = 1.0
         r = 2 * n + 2 * k
         sel[r, 3 * k + 1] = 1.0
         sel[r + 1, 3 * k + 2] = 1.0
@@ -273,12 +275,15 @@ class HorizonBounds:
 
 
 def horizon_bounds(
-    mpc: CondensedMpc, corridor: Corridor, ddl_bounds: tuple[FloatArray, FloatArray]
+    mpc: CondensedMpc, corridor: Corridor, ddl_bounds: tuple[FloatArray, FloatArray],
+    band: FloatArray | None = None, band_width: float = 0.0,
 ) -> HorizonBounds:
     """Bounds and references of the N receding solves from a corridor of >= 2N + 1 stations
     (station 0 at the plan's start; solve k's step i has its rows from
-    :func:`influence_indices`) and the bounds on l'' at the same stations (``ddl_bounds``,
-    lower and upper; solve k's step i is bounded at station k + i)."""
+    :func:`influence_indices`), the bounds on l'' at the same stations (``ddl_bounds``,
+    lower and upper; solve k's step i is bounded at station k + i) and the consistency band:
+    l at station j = 1..m within ``band_width`` of ``band[j - 1]`` (solve k's step i reaches
+    station k + i + 1; unbounded without ``band`` and beyond station m)."""
     n = mpc.config.horizon
     if corridor.s.size < 2 * n + 1:
         raise PlannerInputError(
@@ -288,16 +293,21 @@ def horizon_bounds(
     if rows.size != corridor.s.size:
         rows = row_stations(mpc.config, mpc.geometry, mpc.ds, corridor.s.size)
     half = 0.5 * mpc.geometry.width
-    lower = np.empty((n, 5 * n))
-    upper = np.empty((n, 5 * n))
+    lower = np.full((n, _ROW_BLOCKS * n), -np.inf)
+    upper = np.full((n, _ROW_BLOCKS * n), np.inf)
     lower[:, 0 : 2 * n : 2] = corridor.l_min[rows.front] + half
     upper[:, 0 : 2 * n : 2] = corridor.l_max[rows.front] - half
     lower[:, 1 : 2 * n : 2] = corridor.l_min[rows.rear] + half
     upper[:, 1 : 2 * n : 2] = corridor.l_max[rows.rear] - half
     lower[:, 2 * n : 4 * n] = -rows.rate
     upper[:, 2 * n : 4 * n] = rows.rate
-    lower[:, 4 * n :] = ddl_bounds[0][rows.station]
-    upper[:, 4 * n :] = ddl_bounds[1][rows.station]
+    lower[:, 4 * n : 5 * n] = ddl_bounds[0][rows.station]
+    upper[:, 4 * n : 5 * n] = ddl_bounds[1][rows.station]
+    if band is not None:
+        m = min(band.size, n)
+        for k in range(m):  # solve k reaches stations k + 1 .. m with its steps 0 .. m - k - 1
+            lower[k, 5 * n : 5 * n + m - k] = band[k:m] - band_width
+            upper[k, 5 * n : 5 * n + m - k] = band[k:m] + band_width
     centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
     return HorizonBounds(lower=lower, upper=upper, l_ref=centre[rows.station])
 
@@ -358,16 +368,24 @@ def receding_horizon(
     x_start: FloatArray,
     corridor: Corridor,
     ddl_bounds: tuple[FloatArray, FloatArray] | None = None,
+    band: FloatArray | None = None,
+    band_width: float = 0.0,
 ) -> RecedingResult:
     """Algorithm 1, lines 5-10: N solves, apply each first input, shift the window by Δs.
 
-    ``ddl_bounds`` bound l'' at the corridor's stations (unbounded when None). Returns N + 1
-    points s, l, l', l'', l''' (the last l''' is 0: no input follows it).
+    ``ddl_bounds`` bound l'' at the corridor's stations (unbounded when None). ``band`` (m,),
+    the previous plan's l at stations 1..m (:func:`planner.stitching.consistency_band`),
+    keeps l at those stations within ``band_width`` of it in every solve that reaches them
+    (:func:`horizon_bounds`); when the band makes a solve infeasible (the world changed so
+    that the old path can no longer be kept), that solve is repeated without it and the band
+    is dropped for the rest of the cycle. Returns N + 1 points s, l, l', l'', l''' (the last
+    l''' is 0: no input follows it).
     """
     n = mpc.config.horizon
     if ddl_bounds is None:
         ddl_bounds = (np.full(corridor.s.size, -np.inf), np.full(corridor.s.size, np.inf))
-    bounds = horizon_bounds(mpc, corridor, ddl_bounds)
+    bounds = horizon_bounds(mpc, corridor, ddl_bounds, band, band_width)
+    banded = band is not None
     f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
     states = np.empty((n + 1, 3))
     inputs = np.zeros(n + 1)
@@ -386,6 +404,12 @@ def receding_horizon(
             _widen_for_start(mpc, x, shift, lower, upper)
         u, its = backend.solve(f, lower - shift, upper - shift)
         iterations += its
+        if u is None and banded and band is not None and k < band.size:
+            banded = False
+            bounds.lower[:, 5 * n :], bounds.upper[:, 5 * n :] = -np.inf, np.inf
+            lower[5 * n :], upper[5 * n :] = -np.inf, np.inf
+            u, its = backend.solve(f, lower - shift, upper - shift)
+            iterations += its
         if u is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
             lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)

@@ -41,7 +41,7 @@ from planner.records import (
     RoughPath,
     StageTimes,
 )
-from planner.stitching import StartState, anchored_start
+from planner.stitching import StartState, anchored_start, consistency_band
 
 
 def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> float:
@@ -195,13 +195,18 @@ class ProposedPlanner:
         mpc, backend = self.structure(ds)
         kappa = reference_curvature(inp, stations)
         comfort, steering = self.curvature_limit(inp), cfg.curvature.steering_limit()
+        half = 0.5 * cfg.ego.width
+        band = consistency_band(inp.previous, origin, stations,
+                                (corridor.l_min + half, corridor.l_max - half), inp.ego, cfg.stitch)
+        width = cfg.stitch.consistency_band
         result = receding_horizon(
-            mpc, backend, origin.x, corridor, (-comfort - kappa, comfort - kappa)
+            mpc, backend, origin.x, corridor, (-comfort - kappa, comfort - kappa), band, width
         )
         bound = "comfort"
         if result.path is None and steering > comfort:
             retry = receding_horizon(
-                mpc, backend, origin.x, corridor, (-steering - kappa, steering - kappa)
+                mpc, backend, origin.x, corridor, (-steering - kappa, steering - kappa), band,
+                width,
             )
             result = RecedingResult(retry.path, result.solves + retry.solves,
                                     result.iterations + retry.iterations)

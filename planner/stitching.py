@@ -41,6 +41,7 @@ from planner.config import StitchConfig
 from planner.records import EgoFrenetState, FloatArray, Plan, RefinedPath
 
 _GRID_TOLERANCE = 1e-9  # [-] an ego this close (relative to Δs) to a grid station is on it
+_ADMISSIBLE = 1e-6  # [m] a previous plan this close outside a bound is still inside it
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,4 +117,51 @@ def anchored_start(
             return StartState(planned, stitched=True, s=s0)
     x = (float(at_ego.x[0]), float(at_ego.x[1]), float(at_ego.x[2]))
     back = advanced(x, 0.0, s0 - ego.s)  # a step of -σ along the path with l''' = 0
-    return StartState(back, stitched=at_ego.stitched, s=s0)
+    return StartState(back, stitched=at_ego.stitched, s=s0, pulled=at_ego.pulled)
+
+
+
+def path_l(path: RefinedPath, s: FloatArray) -> FloatArray:
+    """l of ``path`` at stations ``s`` (vectorised :func:`path_state`: eq. 23 over the partial
+    step from the station before each), NaN outside the path."""
+    k = np.clip(np.searchsorted(path.s, s, side="right") - 1, 0, path.s.size - 2)
+    sigma = s - path.s[k]
+    l = path.l[k] + sigma * (path.dl[k] + sigma * (0.5 * path.ddl[k] + sigma * path.dddl[k] / 6.0))
+    return np.where((s >= path.s[0]) & (s <= path.s[-1]), l, np.nan)
+
+
+def consistency_band(
+    previous: Plan | None, start: StartState, stations: FloatArray,
+    bounds: tuple[FloatArray, FloatArray], ego: EgoFrenetState, config: StitchConfig,
+) -> FloatArray | None:
+    """The previous plan's l at ``stations[1 : m + 1]``, the stations after the start whose
+    step begins before ``ego.s + consistency_window`` (the part of the plan the driver
+    follows next), or None when there is no band.
+
+    Why: the plan is stitched to the previous one at its start, but each cycle re-solves the
+    whole horizon, so a change further ahead (the baseline's DP choosing to pull out, a
+    target whose cut-in reverses a planned return) moves the next 30 m of the plan by 0.3 m
+    from one 0.1 s cycle to the next. The planners keep l within ``consistency_band`` of
+    these values (intersected with their own bounds, never instead of them), so such a
+    change enters the path ahead of the ego by at most that much per cycle. Not in the paper.
+
+    The band yields to the world: None when the previous plan leaves this cycle's ``bounds``
+    (lower, upper on the ego centre at ``stations``; station 0 is the start and not checked)
+    anywhere within ``consistency_clear_time`` seconds of travel (at least the window): a
+    change that the traffic forces that soon is taken at once. Also None when the band is
+    off, the start is not stitched to the previous plan (or is pulled toward the measured
+    state), or the previous plan does not reach the second station.
+    """
+    if config.consistency_band <= 0.0 or previous is None or not start.stitched or start.pulled:
+        return None
+    window = ego.s + config.consistency_window
+    clear = max(window, ego.s + ego.speed * config.consistency_clear_time)
+    count = int(np.searchsorted(stations, window, side="left"))  # stations[:count] < window
+    last = max(count + 1, int(np.searchsorted(stations, clear, side="right")))
+    l = path_l(previous.path, stations[1:last])
+    lower, upper = bounds[0][1:last], bounds[1][1:last]
+    if np.any((l < lower - _ADMISSIBLE) | (l > upper + _ADMISSIBLE)):  # NaN compares False
+        return None
+    band = l[:count]
+    band = band[: int(np.argmax(np.isnan(band)))] if np.isnan(band).any() else band
+    return band if band.size else None

@@ -22,7 +22,7 @@ on the QPs solved before it.
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import osqp
@@ -63,6 +63,17 @@ class JerkSolution:
     status: str
     solves: int
     iterations: int
+
+
+def banded_problem(problem: JerkProblem, centre: FloatArray, half_width: float) -> JerkProblem:
+    """``problem`` with l at stations 1..m also kept within ``half_width`` of ``centre``
+    (m,), the previous plan's l there (:func:`planner.stitching.consistency_band`, which
+    gives a band only where the previous plan is inside this problem's bounds)."""
+    rows = slice(1, 1 + centre.size)
+    lower, upper = problem.lower.copy(), problem.upper.copy()
+    lower[rows] = np.maximum(lower[rows], centre - half_width)
+    upper[rows] = np.minimum(upper[rows], centre + half_width)
+    return replace(problem, lower=lower, upper=upper)
 
 
 def _difference(n: int) -> sparse.csc_matrix:

@@ -20,7 +20,7 @@ from planner.baseline.config import BaselineConfig
 from planner.baseline.dp_path import EdgeShapeCache, plan_dp_path, right_pass_limit
 from planner.baseline.fallback import first_conflict_s, keep_lane_path
 from planner.baseline.path_bounds import PathBounds, path_bounds
-from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver
+from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver, banded_problem
 from planner.baseline.stitching import stitched_input
 from planner.fallback import resample_previous
 from planner.records import (
@@ -33,6 +33,7 @@ from planner.records import (
     RoughPath,
     StageTimes,
 )
+from planner.stitching import consistency_band
 
 
 class BaselinePlanner:
@@ -69,11 +70,11 @@ class BaselinePlanner:
             )
         t0 = time.perf_counter()
         begin = stitched_input(inp, self.config.stitching, self.config.qp.ds)
-        inp = begin.inp
-        start = "from the previous plan" if begin.stitched else "from the measured state"
-        s = self.stations(inp, begin.s0)
-        previous = inp.previous.rough if begin.stitched and inp.previous is not None else None
-        dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes, begin.s0,
+        inp, stitched = begin.inp, begin.start.stitched
+        start = "from the previous plan" if stitched else "from the measured state"
+        s = self.stations(inp, begin.start.s)
+        previous = inp.previous.rough if stitched and inp.previous is not None else None
+        dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes, begin.start.s,
                           previous, right_pass_limit(inp, s, self.config))
 
         dp_l, dp_dl, _ = dp.profile(s)
@@ -87,8 +88,18 @@ class BaselinePlanner:
             why = "only DP paths passing right of the reference lane"
             return self._blocked(inp, s, why, dp_dl, rough, t0, t1)
         bounds = path_bounds(s, dp_l, inp, self.config)
+        stitching = self.config.stitching
+        band = consistency_band(inp.previous, begin.start, s, (bounds.lower, bounds.upper),
+                                inp.ego, stitching)
         t2 = time.perf_counter()
-        solution = self._solver.solve(self._problem(inp, bounds, dp_l))
+        problem = self._problem(inp, bounds, dp_l)
+        solution = self._solver.solve(
+            problem if band is None else banded_problem(problem, band, stitching.consistency_band)
+        )
+        if band is not None and not solution.solved:  # the band made it infeasible: drop it
+            retry = self._solver.solve(problem)
+            solution = replace(retry, solves=solution.solves + retry.solves,
+                               iterations=solution.iterations + retry.iterations)
         t3 = time.perf_counter()
         times = StageTimes(search=t1 - t0, corridor=t2 - t1, mpc=t3 - t2, total=t3 - t0)
         common = {

@@ -16,17 +16,17 @@ from dataclasses import dataclass, replace
 
 from planner.config import StitchConfig
 from planner.records import PlanningInput
-from planner.stitching import anchored_start
+from planner.stitching import StartState, anchored_start
 
 
 @dataclass(frozen=True)
 class StitchedInput:
-    """The input with the ego's (l, l', l'') replaced by the plan's start state at ``s0``
-    (the ego's ``s`` is kept: the targets are predicted from the ego's real position)."""
+    """The input with the ego's (l, l', l'') replaced by the plan's ``start`` state (at
+    ``start.s``; the ego's ``s`` is kept: the targets are predicted from the ego's real
+    position)."""
 
     inp: PlanningInput
-    s0: float
-    stitched: bool
+    start: StartState
 
 
 def stitched_input(inp: PlanningInput, config: StitchConfig, ds: float) -> StitchedInput:
@@ -34,5 +34,4 @@ def stitched_input(inp: PlanningInput, config: StitchConfig, ds: float) -> Stitc
     grid of step ``ds``."""
     start = anchored_start(inp.ego, inp.previous, ds, config)
     l, dl, ddl = (float(v) for v in start.x)
-    return StitchedInput(replace(inp, ego=replace(inp.ego, l=l, dl=dl, ddl=ddl)), start.s,
-                         start.stitched)
+    return StitchedInput(replace(inp, ego=replace(inp.ego, l=l, dl=dl, ddl=ddl)), start)
