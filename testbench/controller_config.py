@@ -13,10 +13,6 @@ from dataclasses import dataclass, field
 
 from testbench.overrides import FieldError, check_ranges
 
-# [rad s²/m] the BMW 5 set's understeer gradient at the road wheel (the model's measured
-# 0.169 deg per m/s², README); the default of both fields that describe the car's turn
-BMW5_UNDERSTEER = 2.95e-3
-
 
 @dataclass(frozen=True)
 class StanleyConfig:
@@ -62,42 +58,12 @@ class PurePursuitConfig:
 
     lookahead_time: float = 1.0  # [s]
     min_lookahead: float = 8.0  # [m]
-    understeer: float = BMW5_UNDERSTEER  # [rad s²/m] road-wheel angle per m/s² beyond L k
+    understeer: float = 2.95e-3  # [rad s²/m] road-wheel angle per m/s² beyond L k
     rear_slip: float = 9.81e-3  # [rad s²/m] rear-axle slip angle per m/s²
 
     def __post_init__(self) -> None:
         check_ranges(self, {"lookahead_time": 10.0, "min_lookahead": 200.0},
                      {"understeer": 1.0, "rear_slip": 1.0})
-
-
-@dataclass(frozen=True)
-class SteeringLimitConfig:
-    """The driver's speed-dependent road-wheel angle limit, for both lateral controllers:
-
-        |delta| <= atan(L a_max / v²) + understeer a_max,
-
-    the steady-state angle of a turn at ``max_lateral_acceleration`` a_max (L the wheelbase,
-    v the speed). It is Apollo's lateral controller's steer limit (``set_steer_limit`` with
-    ``max_lateral_acceleration``, there without the understeer term, which at 110 km/h is
-    half the angle). Steering beyond it cannot give the car more lateral acceleration than
-    a_max and, once the tyres saturate, only builds side slip: Stanley's cross-track term
-    asked for 2.7 rad at the steering wheel at 76 km/h when a plan stepped 3.5 m sideways
-    (regression case 372), and the car slipped 0.166 rad. 8 m/s² is 0.8 g, inside the shipped
-    car's grip on dry asphalt; 0 turns the limit off.
-    """
-
-    max_lateral_acceleration: float = 8.0  # [m/s²]
-    understeer: float = BMW5_UNDERSTEER  # [rad s²/m]
-
-    def __post_init__(self) -> None:
-        check_ranges(self, {}, {"max_lateral_acceleration": 100.0, "understeer": 1.0})
-
-    def road_wheel_limit(self, speed: float, wheelbase: float) -> float:
-        """Largest |road-wheel angle| [rad] at ``speed`` (at least 1 m/s), inf when off."""
-        a = self.max_lateral_acceleration
-        if a == 0.0:
-            return math.inf
-        return math.atan(wheelbase * a / max(speed, 1.0) ** 2) + self.understeer * a
 
 
 @dataclass(frozen=True)
@@ -221,7 +187,6 @@ class ControllerConfig:
     path_resolution: float = 0.5  # [m] the refined path is resampled at this spacing
     stanley: StanleyConfig = field(default_factory=StanleyConfig)
     pure_pursuit: PurePursuitConfig = field(default_factory=PurePursuitConfig)
-    steering_limit: SteeringLimitConfig = field(default_factory=SteeringLimitConfig)
     speed: SpeedConfig = field(default_factory=SpeedConfig)
     gap: GapConfig = field(default_factory=GapConfig)
     minimal_risk: MinimalRiskConfig = field(default_factory=MinimalRiskConfig)

@@ -1,12 +1,10 @@
 """Lateral driver models: Stanley and pure pursuit following a path in the world frame.
 
 Both take the vehicle pose and speed and return the steering-wheel angle: the road-wheel
-angle they compute, limited to the steady-state angle of a turn at the driver's largest
-lateral acceleration at this speed (``ControllerConfig.steering_limit``), times the steering
-ratio (``ControllerConfig.steering_ratio``), clipped to ``max_steering_wheel_angle``. The
-path is a :class:`testbench.tracked_path.TrackedPath`, a dense polyline with heading and
-curvature per point (the planner's refined path converted through the road by
-:func:`testbench.tracked_path.tracked_path`).
+angle they compute times the steering ratio (``ControllerConfig.steering_ratio``), clipped
+to ``max_steering_wheel_angle``. The path is a :class:`testbench.tracked_path.TrackedPath`,
+a dense polyline with heading and curvature per point (the planner's refined path converted
+through the road by :func:`testbench.tracked_path.tracked_path`).
 """
 
 from __future__ import annotations
@@ -38,14 +36,9 @@ class LateralController(Protocol):
         ...
 
 
-def _wheel_angle(config: ControllerConfig, road_wheel: float, speed: float,
-                 wheelbase: float) -> float:
-    """Steering-wheel angle for ``road_wheel``, within the speed-dependent road-wheel limit
-    (:class:`testbench.controller_config.SteeringLimitConfig`) and the steering wheel's."""
-    grip = config.steering_limit.road_wheel_limit(speed, wheelbase)
+def _wheel_angle(config: ControllerConfig, road_wheel: float) -> float:
     limit = config.max_steering_wheel_angle
-    angle = min(max(road_wheel, -grip), grip) * config.steering_ratio
-    return min(max(angle, -limit), limit)
+    return min(max(road_wheel * config.steering_ratio, -limit), limit)
 
 
 class Stanley:
@@ -81,7 +74,7 @@ class Stanley:
             + c.slip_feedforward * speed * speed * k
             - c.yaw_damping * (yaw_rate - speed * k)
         )
-        return _wheel_angle(self.config, delta, speed, g.wheelbase)
+        return _wheel_angle(self.config, delta)
 
 
 class PurePursuit:
@@ -110,7 +103,7 @@ class PurePursuit:
         k = path.mean_curvature(foot.index, foot.along, lookahead)
         slip = c.understeer + 2.0 * g.wheelbase * c.rear_slip / max(distance, 1.0)
         delta = math.atan2(2.0 * g.wheelbase * math.sin(alpha), distance) + slip * speed**2 * k
-        return _wheel_angle(self.config, delta, speed, g.wheelbase)
+        return _wheel_angle(self.config, delta)
 
 
 CONTROLLERS: dict[str, type[Stanley] | type[PurePursuit]] = {

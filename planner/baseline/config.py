@@ -266,7 +266,14 @@ class FallbackConfig:
 
 @dataclass(frozen=True)
 class BaselineConfig:
-    """All parameters of :class:`planner.baseline.BaselinePlanner`."""
+    """All parameters of :class:`planner.baseline.BaselinePlanner`.
+
+    The stitching's consistency band (:func:`planner.stitching.consistency_band`) is off by
+    default, as in Apollo: with ``stitching.consistency_band = 0.1`` the baseline's largest
+    plan-to-plan jumps in the paper scenarios fall from 0.33-0.37 m to 0.10-0.13 m, but its
+    swerve out of a blocked stop in regression case 372 (Stanley) then slips 0.166 rad for
+    0.21 s (0.158 rad for 0.16 s without), past the loss-of-control limit (README).
+    """
 
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     dp: DpPathConfig = field(default_factory=DpPathConfig)
@@ -275,4 +282,4 @@ class BaselineConfig:
     bounds: PathBoundsConfig = field(default_factory=PathBoundsConfig)
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
-    stitching: StitchConfig = field(default_factory=StitchConfig)
+    stitching: StitchConfig = field(default_factory=lambda: StitchConfig(consistency_band=0.0))

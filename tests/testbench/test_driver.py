@@ -71,25 +71,3 @@ def test_idm_brakes_behind_a_slow_leader_and_is_free_far_away():
     assert idm_acceleration(gap, 20.0, 30.0, Leader(1e6, 0.0)) == pytest.approx(
         gap.max_accel * (1 - (20 / 30) ** 4))
     assert idm_acceleration(gap, 20.0, 30.0, Leader(10.0, 10.0)) < -5.0
-
-
-@pytest.mark.parametrize("kind", ["stanley", "pure-pursuit"])
-def test_steering_is_limited_to_the_turn_at_the_largest_lateral_acceleration(kind):
-    """A path 8 m to the left at 20 m/s: both laws ask for more than the limit, which is
-    atan(L a / v²) + K_us a = atan(2.9 * 8 / 400) + 2.95e-3 * 8 = 0.08158 rad at the road
-    wheel; with the limit off they get their own (larger) angle."""
-    road = Road((Segment.straight(400.0),), 1, 3.5)
-    s = np.arange(0.0, 400.0, 0.5)
-    zeros = np.zeros_like(s)
-    path = TrackedPath(road.path_to_cartesian(s, np.full_like(s, 8.0), zeros, zeros))
-    limited = make_controller(kind, GEO, CONFIG).steer(path, 50.0, 0.0, 0.0, 20.0, 0.0)
-    expected = math.atan(2.9 * 8.0 / 400.0) + 2.95e-3 * 8.0
-    assert limited == pytest.approx(CONFIG.steering_ratio * expected, rel=1e-12)
-    off = dataclasses.replace(CONFIG, steering_limit=dataclasses.replace(
-        CONFIG.steering_limit, max_lateral_acceleration=0.0))
-    free = make_controller(kind, GEO, off).steer(path, 50.0, 0.0, 0.0, 20.0, 0.0)
-    assert free > 1.2 * limited
-    # a gentle correction (0.1 m off) is below the limit and unchanged by it
-    near = TrackedPath(road.path_to_cartesian(s, np.full_like(s, 0.1), zeros, zeros))
-    assert make_controller(kind, GEO, CONFIG).steer(near, 50.0, 0.0, 0.0, 20.0, 0.0) == (
-        make_controller(kind, GEO, off).steer(near, 50.0, 0.0, 0.0, 20.0, 0.0))
