@@ -385,7 +385,7 @@ def receding_horizon(
     if ddl_bounds is None:
         ddl_bounds = (np.full(corridor.s.size, -np.inf), np.full(corridor.s.size, np.inf))
     bounds = horizon_bounds(mpc, corridor, ddl_bounds, band, band_width)
-    banded = band is not None
+    banded = 0 if band is None else band.size  # the first solves the band still reaches
     f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
     states = np.empty((n + 1, 3))
     inputs = np.zeros(n + 1)
@@ -404,8 +404,8 @@ def receding_horizon(
             _widen_for_start(mpc, x, shift, lower, upper)
         u, its = backend.solve(f, lower - shift, upper - shift)
         iterations += its
-        if u is None and banded and band is not None and k < band.size:
-            banded = False
+        if u is None and k < banded:
+            banded = 0
             bounds.lower[:, 5 * n :], bounds.upper[:, 5 * n :] = -np.inf, np.inf
             lower[5 * n :], upper[5 * n :] = -np.inf, np.inf
             u, its = backend.solve(f, lower - shift, upper - shift)

@@ -55,9 +55,11 @@ class StartState:
     pulled: bool = False
 
 
-def advanced(x: tuple[float, float, float], u: float, sigma: float) -> FloatArray:
+def advanced(x: tuple[float, float, float] | tuple[FloatArray, FloatArray, FloatArray],
+             u: float | FloatArray, sigma: float | FloatArray) -> FloatArray:
     """The state ``x`` = (l, l', l'') carried ``sigma`` metres along s at constant l''' ``u``
-    (eq. 23 with the step σ; negative σ goes back)."""
+    (eq. 23 with the step σ; negative σ goes back); floats, or arrays of one shape (the
+    result then has shape (3, ...))."""
     l, dl, ddl = x
     return np.array([
         l + sigma * (dl + sigma * (0.5 * ddl + sigma * u / 6.0)),
@@ -120,13 +122,12 @@ def anchored_start(
     return StartState(back, stitched=at_ego.stitched, s=s0, pulled=at_ego.pulled)
 
 
-
 def path_l(path: RefinedPath, s: FloatArray) -> FloatArray:
-    """l of ``path`` at stations ``s`` (vectorised :func:`path_state`: eq. 23 over the partial
-    step from the station before each), NaN outside the path."""
+    """l of ``path`` at stations ``s`` (vectorised :func:`path_state`: :func:`advanced` over
+    the partial step from the station before each), NaN outside the path."""
     k = np.clip(np.searchsorted(path.s, s, side="right") - 1, 0, path.s.size - 2)
-    sigma = s - path.s[k]
-    l = path.l[k] + sigma * (path.dl[k] + sigma * (0.5 * path.ddl[k] + sigma * path.dddl[k] / 6.0))
+    x = (path.l[k], path.dl[k], path.ddl[k])
+    l = advanced(x, path.dddl[k], s - path.s[k])[0]
     return np.where((s >= path.s[0]) & (s <= path.s[-1]), l, np.nan)
 
 
