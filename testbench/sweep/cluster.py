@@ -19,6 +19,10 @@ Failures never stop the sweep:
   ``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1
   DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0 dask scheduler`` for the same
   behaviour (``sweep.json`` records the scheduler's ``allowed-failures``);
+* the embedded cluster turns off the monitors a sweep never reads (:data:`EMBEDDED_CONFIG`:
+  Dask's statistical profiler, and the event-loop tick, system monitor and memory sampling
+  at longer intervals); for an external cluster the same settings are environment
+  variables of ``dask scheduler`` and ``dask worker`` (docs/sweeps.md);
 * Ctrl-C: the futures not yet done are cancelled, the cluster is closed and the results
   gathered so far are returned with ``interrupted=True``. While results are gathered,
   SIGINT only sets a flag (:func:`_interrupt_flag`) that the gathering loop polls: a
@@ -48,7 +52,18 @@ from testbench.sweep.runs import RunSpec
 from testbench.sweep.task import ERROR, WORKER_LOST, RunResult, run_one
 
 WORKER_RETRIES = 1
-EMBEDDED_SCHEDULER = {"distributed.scheduler.worker-saturation": 1.0}
+EMBEDDED_CONFIG = {
+    # one task per worker at a time: a dying worker takes only the run it was executing
+    "distributed.scheduler.worker-saturation": 1.0,
+    # Dask's monitors that a sweep never reads (statistical profiler, event-loop tick,
+    # system monitor, memory sampling), which cost about 8 % of a run in the worker's other
+    # threads and 5 % in the scheduler (benchmarks/bench_sweep.py, CPU times): the profiler
+    # off, the rest sampled less often (the memory limit is still enforced, within 1 s)
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 POLL_INTERVAL = 0.05  # [s] between looks for finished runs and for Ctrl-C
 CONNECT_TIMEOUT = 10.0  # [s] to reach an external scheduler and to see its first worker
 
@@ -95,7 +110,7 @@ def connect(workers: int | None = None, scheduler: str | None = None
     """A client of an embedded LocalCluster with ``workers`` processes (default: one per
     core), or of the running scheduler at ``scheduler``; and whether it is embedded."""
     if scheduler is None:
-        with dask.config.set(EMBEDDED_SCHEDULER):
+        with dask.config.set(EMBEDDED_CONFIG):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
                 dashboard_address=":0", silence_logs=logging.ERROR,

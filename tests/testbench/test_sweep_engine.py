@@ -16,12 +16,13 @@ import threading
 import time
 from pathlib import Path
 
+import dask
 import pytest
 from distributed import Client
 
 from testbench.cli import main
 from testbench.runfolder import RUN_STATUSES
-from testbench.sweep.cluster import execute_runs
+from testbench.sweep.cluster import EMBEDDED_CONFIG, connect, execute_runs
 from testbench.sweep.command import SweepOptions, run_sweep
 from testbench.sweep.results import read_table
 from testbench.sweep.runs import resolve
@@ -31,6 +32,21 @@ from testbench.sweep.task import SWEEP_RUN_JSON
 pytestmark = pytest.mark.slow
 SMOKE = Path(__file__).resolve().parents[2] / "sweeps" / "smoke.toml"
 DASK = Path(sys.executable).parent / "dask"
+# the monitors' settings as docs/sweeps.md gives them for a cluster of one's own
+MONITORS_ENV = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+                "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+                "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "2s",
+                "DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL": "1s"}
+MONITOR_KEYS = ("distributed.worker.profile.enabled", "distributed.admin.tick.interval",
+                "distributed.admin.system-monitor.interval",
+                "distributed.worker.memory.monitor-interval")
+QUIET_MONITORS = (False, "1s", "2s", "1s")
+
+
+def worker_monitors(client: Client) -> list[tuple[object, ...]]:
+    """The monitors' settings in each worker process of ``client``'s cluster."""
+    per_key = [client.run(dask.config.get, key) for key in MONITOR_KEYS]
+    return [tuple(values[worker] for values in per_key) for worker in sorted(per_key[0])]
 
 
 def timing_metrics(folder: Path) -> set[str]:
@@ -54,6 +70,14 @@ def reference(tmp_path_factory) -> Path:
     outcome = run_sweep(SMOKE, SweepOptions(out=out, workers=2, report=False))
     assert (outcome.total, outcome.finished, outcome.interrupted) == (8, 8, False)
     return out
+
+
+def test_the_embedded_workers_run_without_the_monitors_a_sweep_never_reads():
+    assert tuple(EMBEDDED_CONFIG[key] for key in MONITOR_KEYS) == QUIET_MONITORS
+    assert tuple(map(dask.config.get, MONITOR_KEYS)) != QUIET_MONITORS  # Dask's defaults
+    with connect(workers=1) as (client, embedded):
+        assert embedded
+        assert worker_monitors(client) == [QUIET_MONITORS]
 
 
 def test_two_workers_and_one_give_the_same_results(reference, tmp_path):
@@ -225,7 +249,7 @@ def cluster(tmp_path):
     two single-threaded ``dask worker`` processes; stopped with SIGTERM afterwards."""
     address = f"tcp://127.0.0.1:{free_port()}"
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
-           "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"}
+           "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0", **MONITORS_ENV}
     log = (tmp_path / "cluster.log").open("w")
     procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port",
                                address.rsplit(":", 1)[1], "--no-dashboard"], env=env,
@@ -238,6 +262,7 @@ def cluster(tmp_path):
                 env=env, stdout=log, stderr=subprocess.STDOUT))
         with Client(address, timeout=60) as client:
             client.wait_for_workers(2, timeout=120)
+            assert worker_monitors(client) == [QUIET_MONITORS] * 2
         yield address
     finally:
         for proc in reversed(procs):
