@@ -43,6 +43,10 @@ def _all_names(record: object) -> tuple[str, ...]:
 class EgoGeometry:
     """Ego footprint and steering limits (BMW 5 Series G30; steering limits as Apollo's MKZ).
 
+    ``max_acceleration`` (8 m/s², about what the tyres give on a dry road, 0.8 g) is not a
+    bound of the QP: a path that needs more lateral acceleration even when the ego brakes at
+    that rate is refused (:class:`planner.baseline.BaselinePlanner`).
+
     ``max_steering_wheel_angle`` and ``max_steering_wheel_rate`` are Apollo's vehicle_param
     ``max_steer_angle`` (8.20304 rad) and ``max_steer_angle_rate`` (8.55 rad/s); the wheelbase
     and steering ratio are the BMW's, so the curvature and jerk bounds below are the BMW's.
@@ -54,6 +58,8 @@ class EgoGeometry:
     steering_ratio: float = 13.0  # [-] CarMaker BMW5 set
     max_steering_wheel_angle: float = 8.20304  # [rad] Apollo max_steer_angle
     max_steering_wheel_rate: float = 8.55  # [rad/s] Apollo max_steer_angle_rate
+    # [m/s²] the tyres' limit, braking or cornering: a QP path needing more is refused
+    max_acceleration: float = 8.0
 
     def __post_init__(self) -> None:
         _require_positive(self, _all_names(self))
@@ -268,11 +274,10 @@ class FallbackConfig:
 class BaselineConfig:
     """All parameters of :class:`planner.baseline.BaselinePlanner`.
 
-    The stitching's consistency band (:func:`planner.stitching.consistency_band`) is off by
-    default, as in Apollo: with ``stitching.consistency_band = 0.1`` the baseline's largest
-    plan-to-plan jumps in the paper scenarios fall from 0.33-0.37 m to 0.10-0.13 m, but its
-    swerve out of a blocked stop in regression case 372 (Stanley) then slips 0.166 rad for
-    0.21 s (0.158 rad for 0.16 s without), past the loss-of-control limit (README).
+    The stitching's consistency band (:func:`planner.stitching.consistency_band`, not in
+    Apollo; ``stitching.consistency_band = 0`` turns it off) is on, as for the proposed
+    planner: it lowers the baseline's largest plan-to-plan jumps in the paper scenarios from
+    0.33-0.37 m to about 0.1 m (README).
     """
 
     ego: EgoGeometry = field(default_factory=EgoGeometry)
@@ -282,4 +287,4 @@ class BaselineConfig:
     bounds: PathBoundsConfig = field(default_factory=PathBoundsConfig)
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
-    stitching: StitchConfig = field(default_factory=lambda: StitchConfig(consistency_band=0.0))
+    stitching: StitchConfig = field(default_factory=StitchConfig)

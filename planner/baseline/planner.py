@@ -23,6 +23,7 @@ from planner.baseline.path_bounds import PathBounds, path_bounds
 from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver, banded_problem
 from planner.baseline.stitching import stitched_input
 from planner.fallback import resample_previous
+from planner.proposed import reference_curvature
 from planner.records import (
     FloatArray,
     Plan,
@@ -36,8 +37,29 @@ from planner.records import (
 from planner.stitching import consistency_band
 
 
+def implied_lateral_acceleration(distance: FloatArray, ddl: FloatArray, kappa_ref: FloatArray,
+                                 speed: float, deceleration: float) -> float:
+    """The least lateral acceleration [m/s²] with which the ego can follow a path with l'' =
+    ``ddl`` on a reference of curvature ``kappa_ref``, at stations ``distance`` metres ahead of
+    it, from ``speed`` braking at ``deceleration``: the largest v(d)² |l'' + kappa_ref| with
+    v(d)² = max(v² - 2 a d, 0). |l'' + kappa_ref| is the path's curvature to first order in l'
+    and kappa_ref l (as in the proposed planner's bound, :class:`planner.config.CurvatureConfig`).
+    Braking as hard as it can, the ego reaches a station no faster than v(d): a bend far ahead
+    needs little, one just ahead of a fast ego needs v² κ."""
+    reach = np.maximum(speed * speed - 2.0 * deceleration * np.maximum(distance, 0.0), 0.0)
+    return float(np.max(reach * np.abs(ddl + kappa_ref)))
+
+
 class BaselinePlanner:
     """Apollo-style DP + piecewise-jerk QP planner (satisfies :class:`planner.interface.Planner`).
+
+    A QP path that the car cannot follow even braking as hard as it can (more lateral
+    acceleration than :attr:`EgoGeometry.max_acceleration` at the speed it can be down to at
+    each station, :func:`implied_lateral_acceleration`) is refused and the cycle is
+    ``blocked`` (keep lane, stop before the first conflict): the piecewise-jerk QP bounds l''
+    only by the steering angle, as Apollo's does, and in Apollo its speed optimiser, which
+    keeps v² κ within a lateral-acceleration limit along the path, would find no speed profile
+    for such a path.
 
     Like Apollo it plans from the previous plan's state at the ego's station while the ego
     stays close to it (:class:`planner.config.StitchConfig`, trajectory stitching), else from
@@ -121,6 +143,14 @@ class BaselinePlanner:
                 path=path,
                 **common,
             )
+        geometry = self.config.ego
+        limit = geometry.max_acceleration
+        need = implied_lateral_acceleration(s - inp.ego.s, solution.ddl,
+                                            reference_curvature(inp, s), inp.ego.speed, limit)
+        if need > limit:
+            why = (f"the QP path needs {need:.1f} m/s² of lateral acceleration even braking "
+                   f"at {limit:g} m/s² from {inp.ego.speed:.1f} m/s (limit {limit:g})")
+            return self._blocked(inp, s, why, dp_dl, rough, t0, t1)
         path = RefinedPath(s=s, l=solution.l, dl=solution.dl, ddl=solution.ddl, dddl=solution.dddl)
         return Plan(status=PlanStatus.OK, message=f"ok, planned {start}", path=path, **common)
 

@@ -85,6 +85,7 @@ def test_proposed_paths_are_smooth_and_consistent(paper_run, name, controller):
     for m in (proposed, baseline):
         assert m["plan_to_plan_30m_m_p95"] <= 0.05
     assert proposed["plan_to_plan_30m_m_max"] <= 0.15  # the consistency band (main: 0.27 m)
+    assert baseline["plan_to_plan_30m_m_max"] <= 0.15  # the same band (without: 0.33-0.37 m)
     assert proposed["blocked_cycles"] == 0
     assert proposed["fallback_cycles"] == 0
     if name == "scenario1" and controller == "stanley":
