@@ -143,8 +143,7 @@ class BaselinePlanner:
                 path=path,
                 **common,
             )
-        geometry = self.config.ego
-        limit = geometry.max_acceleration
+        limit = self.config.ego.max_acceleration
         need = implied_lateral_acceleration(s - inp.ego.s, solution.ddl,
                                             reference_curvature(inp, s), inp.ego.speed, limit)
         if need > limit:
