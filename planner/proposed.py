@@ -33,7 +33,6 @@ from planner.obstacles import Prediction
 from planner.qp import QpBackend, make_backend
 from planner.records import (
     Corridor,
-    FloatArray,
     Grid,
     Plan,
     PlanningInput,
@@ -55,11 +54,6 @@ def blocking_station(grid: Grid, search: SearchResult, right_penalty: float) -> 
         dist_on_path = search.dist[np.arange(grid.s.size), search.cells]
         first = int(np.argmax(dist_on_path >= right_penalty))
     return float(grid.s[max(first - 1, 0)])
-
-
-def reference_curvature(inp: PlanningInput, s: FloatArray) -> FloatArray:
-    """The reference line's curvature at stations ``s`` (0 without ``inp.curvature``)."""
-    return np.zeros_like(s) if inp.curvature is None else inp.curvature.at(s)
 
 
 def row_reach(ego: EgoGeometry, ds: float) -> float:
@@ -120,7 +114,7 @@ class ProposedPlanner:
         else:
             message += "; previous plan shifted"
         room = self.curvature_limit(inp) - float(
-            np.max(np.abs(path.ddl + reference_curvature(inp, path.s)))
+            np.max(np.abs(path.ddl + inp.reference_curvature(path.s)))
         )
         length = blend_length(path, inp.ego, cfg.fallback.blend_distance, room)
         path = joined_to_ego(path, inp.ego, length)
@@ -193,7 +187,7 @@ class ProposedPlanner:
         )
         t3 = time.perf_counter()
         mpc, backend = self.structure(ds)
-        kappa = reference_curvature(inp, stations)
+        kappa = inp.reference_curvature(stations)
         comfort, steering = self.curvature_limit(inp), cfg.curvature.steering_limit()
         half = 0.5 * cfg.ego.width
         band = consistency_band(inp.previous, origin, stations,

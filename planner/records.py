@@ -279,3 +279,7 @@ class PlanningInput:
     lanes: LaneLayout
     previous: Plan | None = None
     curvature: ReferenceCurvature | None = None
+
+    def reference_curvature(self, s: FloatArray) -> FloatArray:
+        """The reference line's curvature at stations ``s`` (0 without ``curvature``)."""
+        return np.zeros_like(s) if self.curvature is None else self.curvature.at(s)

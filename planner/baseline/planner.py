@@ -23,7 +23,6 @@ from planner.baseline.path_bounds import PathBounds, path_bounds
 from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver, banded_problem
 from planner.baseline.stitching import stitched_input
 from planner.fallback import resample_previous
-from planner.proposed import reference_curvature
 from planner.records import (
     FloatArray,
     Plan,
@@ -145,7 +144,7 @@ class BaselinePlanner:
             )
         limit = self.config.ego.max_acceleration
         need = implied_lateral_acceleration(s - inp.ego.s, solution.ddl,
-                                            reference_curvature(inp, s), inp.ego.speed, limit)
+                                            inp.reference_curvature(s), inp.ego.speed, limit)
         if need > limit:
             why = (f"the QP path needs {need:.1f} m/s² of lateral acceleration even braking "
                    f"at {limit:g} m/s² from {inp.ego.speed:.1f} m/s (limit {limit:g})")
