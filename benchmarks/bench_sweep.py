@@ -125,6 +125,11 @@ RATIOS: dict[str, Callable[[dict[str, float]], float]] = {
 }
 
 
+def _per_repeat(samples: dict[str, list[float]], repeats: int) -> list[dict[str, float]]:
+    """The samples of each repeat, by name."""
+    return [{name: values[k] for name, values in samples.items()} for k in range(repeats)]
+
+
 def measure(repeats: int, duration: float, progress: bool = True) -> dict[str, object]:
     """Interleaved measurements and their medians (see the module docstring)."""
     runs = bench_runs(duration)
@@ -156,8 +161,7 @@ def measure(repeats: int, duration: float, progress: bool = True) -> dict[str, o
                     sys.stderr.write(f"repeat {k + 1}/{repeats} {name}: "
                                      f"{samples[name][-1]:.2f} s\n")
     m = {name: statistics.median(values) for name, values in samples.items()}
-    per_repeat = [{name: values[k] for name, values in samples.items()}
-                  for k in range(repeats)]
+    per_repeat = _per_repeat(samples, repeats)
     ratios = {name: [ratio(r) for r in per_repeat] for name, ratio in RATIOS.items()}
     n = len(runs)
     return {
@@ -172,9 +176,7 @@ def measure(repeats: int, duration: float, progress: bool = True) -> dict[str, o
         "per_repeat": ratios,
         "cpu_medians": {name: statistics.median(values) for name, values in cpu.items()},
         "cpu_samples": cpu,
-        "cpu_overhead_per_run": statistics.median(
-            _overhead({name: values[k] for name, values in cpu.items()})
-            for k in range(repeats)),
+        "cpu_overhead_per_run": statistics.median(map(_overhead, _per_repeat(cpu, repeats))),
     }
 
 
