@@ -402,18 +402,18 @@ def receding_horizon(
         if k == 0 and _violates_first_rows(mpc, x, lower, upper):
             lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
-        u, its = backend.solve(f, lower - shift, upper - shift)
+        u, its = backend.solve(f, lower, upper, shift)
         iterations += its
         if u is None and k < banded:
             banded = 0
             bounds.lower[:, 5 * n :], bounds.upper[:, 5 * n :] = -np.inf, np.inf
             lower[5 * n :], upper[5 * n :] = -np.inf, np.inf
-            u, its = backend.solve(f, lower - shift, upper - shift)
+            u, its = backend.solve(f, lower, upper, shift)
             iterations += its
         if u is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
             lower, upper = lower.copy(), upper.copy()
             _widen_for_start(mpc, x, shift, lower, upper)
-            u, its = backend.solve(f, lower - shift, upper - shift)
+            u, its = backend.solve(f, lower, upper, shift)
             iterations += its
         if u is None:
             return RecedingResult(path=None, solves=k + 1, iterations=iterations)

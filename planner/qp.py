@@ -1,8 +1,10 @@
 """QP back ends for the condensed MPC: ``min 1/2 U'HU + f'U`` s.t. ``|U| <= u_max`` and
-``lower <= M U <= upper``.
+``lower - shift <= M U <= upper - shift``.
 
 H, M and the input bound are fixed per MPC structure (set up once); each solve passes only
-the vectors f, lower, upper. Both back ends return the same minimiser to solver accuracy.
+the vectors f, lower, upper and shift (the start state's part of the rows, ``Mx x_0``, which
+the back end subtracts into its own bound arrays: a receding step makes no temporaries). Both
+back ends return the same minimiser to solver accuracy.
 """
 
 from __future__ import annotations
@@ -29,8 +31,9 @@ class QpResult(NamedTuple):
 class QpBackend(Protocol):
     """A QP solver prepared for one structure (H, M, u_max)."""
 
-    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
-        """Solve with new linear term and row bounds."""
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray,
+              shift: FloatArray) -> QpResult:
+        """Solve with new linear term and row bounds ``lower - shift``, ``upper - shift``."""
         ...
 
 
@@ -52,6 +55,8 @@ class DaqpBackend:
         self._upper[n:] = np.inf
         self._lower[n:] = -np.inf
         self._sense = np.zeros(n + M.shape[0], dtype=np.int32)
+        self._row_upper, self._row_lower = self._upper[n:], self._lower[n:]  # views
+        self._crossed = np.empty(M.shape[0], dtype=bool)
         self._H = np.ascontiguousarray(H, dtype=float)
         self._M = np.ascontiguousarray(M, dtype=float)
         self._model = self._set_up()
@@ -73,15 +78,16 @@ class DaqpBackend:
             )
         return model
 
-    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray,
+              shift: FloatArray) -> QpResult:
         """One DAQP solve (exit flag 1 = optimal, 2 = optimal but soft constraints violated).
 
         Crossed bounds (an empty corridor) are reported infeasible without calling DAQP.
         """
-        if (lower > upper).any():
+        np.subtract(upper, shift, out=self._row_upper)
+        np.subtract(lower, shift, out=self._row_lower)
+        if np.greater(self._row_lower, self._row_upper, out=self._crossed).any():
             return QpResult(None, 0)
-        self._upper[self._n :] = upper
-        self._lower[self._n :] = lower
         self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
         x, _, flag, info = self._model.solve()
         if flag == 1 and x is not None:
@@ -133,16 +139,17 @@ class OsqpBackend:
         )
         self._start: tuple[FloatArray, FloatArray] | None = None
 
-    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray) -> QpResult:
+    def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray,
+              shift: FloatArray) -> QpResult:
         """One OSQP solve; anything but status ``solved`` counts as a failure.
 
         Crossed bounds (an empty corridor) are reported infeasible without calling OSQP, whose
         update would reject them and keep the previous data.
         """
-        if np.any(lower > upper):
+        np.subtract(lower, shift, out=self._lower[self._n :])
+        np.subtract(upper, shift, out=self._upper[self._n :])
+        if np.any(self._lower[self._n :] > self._upper[self._n :]):
             return QpResult(x=None, iterations=0)
-        self._lower[self._n :] = lower
-        self._upper[self._n :] = upper
         result = self._workspace.solve(self._l_inv @ f, self._lower, self._upper, self._start)
         ok = result.info.status == "solved"
         if ok:

@@ -130,7 +130,7 @@ def test_one_mpc_step_equals_kkt_solve_without_active_inequalities():
         backend = make_backend(solver, mpc.H, mpc.M, cfg.u_max, cfg.osqp_eps)
         shift = mpc.Mx @ x0
         res = backend.solve(
-            mpc.Fx @ x0 - mpc.Fr @ l_ref, bounds.lower[0] - shift, bounds.upper[0] - shift
+            mpc.Fx @ x0 - mpc.Fr @ l_ref, bounds.lower[0], bounds.upper[0], shift
         )
         assert np.max(np.abs(u_kkt)) < cfg.u_max  # no inequality active
         np.testing.assert_allclose(res.x, u_kkt, atol=1e-8)
