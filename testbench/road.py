@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.special import fresnel
 
 from planner.records import FloatArray, LaneLayout
 
@@ -143,7 +142,7 @@ def _segment_points(
             # straight or nearly: the chord 2 sin(k u / 2) / k along the mean heading, with
             # sinc so that it stays exact as k -> 0 (the arc form below divides by k)
             half = 0.5 * k0 * u
-            chord = u * np.sinc(half / math.pi)
+            chord = u if k0 == 0.0 else u * np.sinc(half / math.pi)  # sinc(0) is 1.0 exactly
             return x0 + chord * np.cos(th0 + half), y0 + chord * np.sin(th0 + half), theta
         return (
             x0 + (np.sin(theta) - math.sin(th0)) / k0,
@@ -152,6 +151,9 @@ def _segment_points(
         )
     # theta(u) = a + (c/2) (u + k0/c)^2 with a = th0 - k0^2 / (2c); substitute
     # tau = (u + k0/c) sqrt(|c| / pi) so that (c/2)(.)^2 = sign(c) (pi/2) tau^2.
+    # SciPy's special functions cost 0.2 s of imports: loaded by the first clothoid only
+    from scipy.special import fresnel
+
     sign = 1.0 if c > 0 else -1.0
     scale = math.sqrt(abs(c) / math.pi)
     a = th0 - k0 * k0 / (2.0 * c)
@@ -283,39 +285,46 @@ class Road:
     def reference(self, s: FloatArray) -> ReferencePoints:
         """Exact reference line at stations ``s`` (vectorised, closed form per segment)."""
         s = np.asarray(s, dtype=float)
-        x = np.empty_like(s)
-        y = np.empty_like(s)
-        th = np.empty_like(s)
-        k = np.zeros_like(s)
-        dk = np.zeros_like(s)
+        if s.size and (lo := float(s.min())) <= (hi := float(s.max())):  # no NaN
+            first = self._piece_index(lo)
+            if first == self._piece_index(hi):  # every station on one piece: no masks
+                return ReferencePoints(s, *self._piece(first, s))
         n_seg = len(self.segments)
         idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, n_seg)
         idx = np.where((idx == n_seg) & (s <= self.length), n_seg - 1, idx)
+        x, y, th, k, dk = (np.empty_like(s) for _ in range(5))
         for i in np.unique(idx):
             mask = idx == i
-            if i == n_seg:  # tangent beyond the end
-                x_e, y_e, th_e = self._poses[-1]
-                u = s[mask] - self.length
-                x[mask] = x_e + u * math.cos(th_e)
-                y[mask] = y_e + u * math.sin(th_e)
-                th[mask] = th_e
-                continue
-            seg = self.segments[i]
-            u = s[mask] - self._starts[i]
-            if i == 0:  # tangent before the start (u < 0) continues straight
-                before = u < 0.0
-                u_in = np.where(before, 0.0, u)
-            else:
-                before = np.zeros(u.shape, dtype=bool)
-                u_in = u
-            xs, ys, ths = _segment_points(seg, *self._poses[i], u_in)
-            x0, y0, th0 = self._poses[0]
-            x[mask] = np.where(before, x0 + u * math.cos(th0), xs)
-            y[mask] = np.where(before, y0 + u * math.sin(th0), ys)
-            th[mask] = np.where(before, th0, ths)
-            k[mask] = np.where(before, 0.0, seg.k0 + seg.sharpness * u_in)
-            dk[mask] = np.where(before, 0.0, seg.sharpness)
+            x[mask], y[mask], th[mask], k[mask], dk[mask] = self._piece(int(i), s[mask])
         return ReferencePoints(s=s, x=x, y=y, theta=th, kappa=k, dkappa=dk)
+
+    def _piece_index(self, s: float) -> int:
+        """The piece of station ``s``: its segment, or the segment count beyond the end."""
+        n_seg = len(self.segments)
+        i = min(max(bisect.bisect_right(self._starts, s) - 1, 0), n_seg)
+        return n_seg - 1 if i == n_seg and s <= self.length else i
+
+    def _piece(self, i: int, s: FloatArray) -> tuple[FloatArray, ...]:
+        """x, y, heading, curvature and dk/ds at stations ``s`` of segment ``i`` (``i`` =
+        the segment count: the tangent beyond the end; segment 0 continues straight before
+        the start)."""
+        if i == len(self.segments):
+            x_e, y_e, th_e = self._poses[-1]
+            u = s - self.length
+            return (x_e + u * math.cos(th_e), y_e + u * math.sin(th_e), np.full_like(s, th_e),
+                    np.zeros_like(s), np.zeros_like(s))
+        seg = self.segments[i]
+        u = s - self._starts[i]
+        if i == 0 and (u < 0.0).any():  # tangent before the start (u < 0) continues straight
+            before = u < 0.0
+            xs, ys, ths = _segment_points(seg, *self._poses[i], np.where(before, 0.0, u))
+            x0, y0, th0 = self._poses[0]
+            return (np.where(before, x0 + u * math.cos(th0), xs),
+                    np.where(before, y0 + u * math.sin(th0), ys), np.where(before, th0, ths),
+                    np.where(before, 0.0, seg.k0 + seg.sharpness * np.where(before, 0.0, u)),
+                    np.where(before, 0.0, seg.sharpness))
+        xs, ys, ths = _segment_points(seg, *self._poses[i], u)
+        return xs, ys, ths, seg.k0 + seg.sharpness * u, np.full_like(s, seg.sharpness)
 
     def pose_at(self, s: float) -> tuple[float, float, float, float, float]:
         """Scalar reference pose at ``s``: x, y, heading, curvature, dk/ds (fast path)."""

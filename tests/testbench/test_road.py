@@ -94,3 +94,20 @@ def test_frenet_derivatives_invert_path_curvature(l, dl, ddl, k_ref, dk_ref):
 def test_bad_road_is_rejected_with_the_field():
     with pytest.raises(RoadError, match=r"road.segments\[1\].length"):
         Road((Segment.straight(10.0), Segment.straight(-1.0)), 2, 3.5)
+
+
+def test_reference_of_many_stations_is_each_station_alone_to_the_last_bit():
+    """Stations on one piece take a path without masks, stations on several the masked one;
+    both give every station the value it has alone (before the start, on each segment,
+    on the joints, beyond the end, and NaN)."""
+    rng = np.random.default_rng(5)
+    joints = np.cumsum([0.0] + [seg.length for seg in CURVE.segments])
+    stations = np.concatenate([rng.uniform(-30.0, CURVE.length + 30.0, 300), joints,
+                               [-0.0, math.nan]])
+    for s in (stations, np.sort(stations[:-1]), rng.uniform(160.0, 240.0, 50)):
+        together = CURVE.reference(s)
+        for i, station in enumerate(s):
+            alone = CURVE.reference(np.array([station]))
+            for name in ("x", "y", "theta", "kappa", "dkappa"):
+                a, b = getattr(together, name)[i], getattr(alone, name)[0]
+                assert a == b or (math.isnan(a) and math.isnan(b)), (name, station)
