@@ -78,6 +78,8 @@ class FmuVehicle:
         self._init_refs = [refs[s.name] for s in m.initial]
         self._in_vr, self._in_values = _ctypes_buffers(self._in_refs)
         self._out_vr, self._out_values = _ctypes_buffers(self._out_refs)
+        # each step converts every output: the mapping's scales and offsets read once
+        self._out_scale_offset = [(m.scale, m.offset) for m in self.mapping.outputs]
         self._rw_ratio = m.road_wheel_ratio
         self.name = f"fmu:{self.path.name}"
         self.geometry: VehicleGeometry = m.geometry or BMW5.geometry()
@@ -167,7 +169,9 @@ class FmuVehicle:
             slave.fmi2GetReal(slave.component, self._out_vr, len(raw), raw)
         except FMICallException as exc:
             raise self._error(exc.function, exc) from exc
-        return [m.apply(v) for m, v in zip(self.mapping.outputs, raw[:], strict=True)]
+        # SignalMap.apply, inlined
+        return [scale * v + offset
+                for (scale, offset), v in zip(self._out_scale_offset, raw[:], strict=True)]
 
     def close(self) -> None:
         """Terminate and free the instance, unload the library, delete the unzipped files."""

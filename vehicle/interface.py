@@ -8,6 +8,7 @@ of DESIGN.md ("Vehicle interface").
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, fields
 from typing import Protocol
 
@@ -30,10 +31,9 @@ class VehicleInputs:
 
     def validate(self, max_steering_wheel_angle: float = 4.0 * math.pi) -> None:
         """Raise :class:`VehicleInputError` naming the first invalid signal."""
-        for f in fields(self):
-            value = getattr(self, f.name)
+        for name, value in zip(_INPUT_NAMES, _input_values(self), strict=True):
             if not math.isfinite(value):
-                raise VehicleInputError(f"input {f.name} is {value!r}; expected a finite number")
+                raise VehicleInputError(f"input {name} is {value!r}; expected a finite number")
         if abs(self.steering_wheel_angle) > max_steering_wheel_angle:
             raise VehicleInputError(
                 f"input steering_wheel_angle is {self.steering_wheel_angle:.4g} rad; expected "
@@ -62,10 +62,18 @@ class VehicleOutputs:
 
     def first_non_finite(self) -> str | None:
         """Name of the first non-finite output, or None."""
-        for f in fields(self):
-            if not math.isfinite(getattr(self, f.name)):
-                return f.name
-        return None
+        values = _output_values(self)
+        if all(map(math.isfinite, values)):  # every step: the quick answer first
+            return None
+        return next(name for name, v in zip(_OUTPUT_NAMES, values, strict=True)
+                    if not math.isfinite(v))
+
+
+# the signal names in field order, read once (dataclasses.fields costs more than the check)
+_INPUT_NAMES = tuple(f.name for f in fields(VehicleInputs))
+_OUTPUT_NAMES = tuple(f.name for f in fields(VehicleOutputs))
+_input_values = operator.attrgetter(*_INPUT_NAMES)
+_output_values = operator.attrgetter(*_OUTPUT_NAMES)
 
 
 @dataclass(frozen=True)
