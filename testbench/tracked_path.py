@@ -22,6 +22,7 @@ import functools
 import itertools
 import math
 import operator
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,7 @@ from planner.records import FloatArray, RefinedPath
 from testbench.road import CartesianPath, Road
 
 PATH_EXTENSION = 60.0  # [m] the refined path is continued at its end offset this far
+CHUNK = 96  # points a tracked path converts at a time (48 m at the default 0.5 m spacing)
 
 
 def wrap_angle(angle: float) -> float:
@@ -54,26 +56,106 @@ class TrackedPath:
 
     Between two points the curvature counts as the mean of its two end values (trapezoid
     rule); beyond the last point the path continues with the last point's curvature.
+
+    The points are held in Python lists (a query reads a few of them, which costs less
+    from a list than from an array). :meth:`converted` fills them in chunks as the queries
+    reach further (:meth:`_extend`): the driver reads the first tens of metres of a path
+    that is replaced after one planning cycle, so most of it is never converted. Its
+    ``convert(index)`` gives the points at the indices ``index`` and must give each point
+    the same value whatever the indices it is asked with; every query answers as if the
+    whole path were held (the last point is converted with the first chunk).
     """
 
     def __init__(self, path: CartesianPath) -> None:
-        if len(path.x) < 2:
-            raise ValueError(f"TrackedPath needs at least 2 points, got {len(path.x)}")
-        x, y = np.asarray(path.x, dtype=float), np.asarray(path.y, dtype=float)
-        curvature = np.asarray(path.curvature, dtype=float)
-        self.x = x.tolist()
-        self.y = y.tolist()
-        self.heading = np.asarray(path.heading, dtype=float).tolist()
-        self.curvature = curvature.tolist()
+        """The whole of ``path``, held at once."""
+        arrays = tuple(np.asarray(a, dtype=float)
+                       for a in (path.s, path.x, path.y, path.heading, path.curvature))
+        self._start(len(path.x), lambda index: CartesianPath(*(a[index] for a in arrays)),
+                    len(path.x))
+
+    @classmethod
+    def converted(cls, count: int, convert: Callable[[np.ndarray], CartesianPath],
+                  chunk: int) -> TrackedPath:
+        """A path of ``count`` points given by ``convert(index)`` (the points at the indices
+        of an integer array), converted ``chunk`` points at a time as queries reach them."""
+        path = cls.__new__(cls)
+        path._start(count, convert, chunk)
+        return path
+
+    def _start(self, count: int, convert: Callable[[np.ndarray], CartesianPath],
+               chunk: int) -> None:
+        if count < 2:
+            raise ValueError(f"TrackedPath needs at least 2 points, got {count}")
+        self._count = count
+        self._chunk = max(chunk, 2)
+        self._convert = convert
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.heading: list[float] = []
+        self.curvature: list[float] = []
+        self.along: list[float] = []
+        self._seg_curvature: list[float] = []
+        self._seg_length: list[float] = []
+        self._seg_turn: list[float] = []
+        self._last_curvature = math.nan
+        self._hint = 0
+        self._extend()
+
+    @property
+    def complete(self) -> bool:
+        """Whether every point is converted."""
+        return len(self.x) == self._count
+
+    def _extend(self) -> bool:
+        """Convert the next chunk of points (False when there is none left)."""
+        m, n = len(self.x), self._count
+        if m == n:
+            return False
+        start, stop = max(m - 1, 0), min(m + self._chunk, n)  # one point shared for the hops
+        index = np.arange(start, stop)
+        first = m == 0 and stop < n
+        if first:  # the last point too: its curvature continues the path beyond its end
+            index = np.append(index, n - 1)
+        part = self._convert(index)
+        x, y = np.asarray(part.x, dtype=float), np.asarray(part.y, dtype=float)
+        curvature = np.asarray(part.curvature, dtype=float)
+        if first:
+            self._last_curvature = float(curvature[-1])
+            x, y, curvature = x[:-1], y[:-1], curvature[:-1]
+            heading = np.asarray(part.heading, dtype=float)[:-1]
+        else:
+            heading = np.asarray(part.heading, dtype=float)
+        fresh = slice(m - start, None)  # the points not held yet
+        self.x += x[fresh].tolist()
+        self.y += y[fresh].tolist()
+        self.heading += heading[fresh].tolist()
+        self.curvature += curvature[fresh].tolist()
         # math.hypot and a running sum, as a point-by-point loop would compute them
         hops = map(math.hypot, np.diff(x).tolist(), np.diff(y).tolist())
-        self.along = list(itertools.accumulate(hops, initial=0.0))
-        along = np.array(self.along)
+        if m == 0:
+            self.along += itertools.accumulate(hops, initial=0.0)
+        else:
+            self.along += itertools.accumulate(hops, initial=self.along[-1])
+            self.along.pop(m)  # the shared point, already held
+        along = np.array(self.along[start:])
         seg_curvature = 0.5 * (curvature[:-1] + curvature[1:])
-        self._seg_curvature = seg_curvature.tolist()
-        self._seg_length = np.diff(along).tolist()
-        self._seg_turn = (seg_curvature * np.diff(along)).tolist()
-        self._hint = 0
+        self._seg_curvature += seg_curvature.tolist()
+        self._seg_length += np.diff(along).tolist()
+        self._seg_turn += (seg_curvature * np.diff(along)).tolist()
+        if stop == n:
+            self._last_curvature = self.curvature[-1]
+        return True
+
+    def convert_all(self) -> TrackedPath:
+        """Convert every point not held yet; returns the path."""
+        while self._extend():
+            pass
+        return self
+
+    def _reach(self, along: float) -> None:
+        """Convert chunks until the held points reach distance ``along`` (or the end)."""
+        while self.along[-1] < along and self._extend():
+            pass
 
     def _segment_param(self, i: int, px: float, py: float) -> float:
         """Parameter of the foot of (px, py) on segment i (unclamped, 0..1 inside)."""
@@ -82,10 +164,9 @@ class TrackedPath:
 
     def locate(self, px: float, py: float) -> PathPoint:
         """Foot of (px, py), searching forward / backward from the previous foot."""
-        last = len(self.x) - 2
-        i = min(self._hint, last)
+        i = self._hint
         t = self._segment_param(i, px, py)
-        while t > 1.0 and i < last:
+        while t > 1.0 and (i < len(self.x) - 2 or self._extend()):
             i += 1
             t = self._segment_param(i, px, py)
         while t < 0.0 and i > 0:
@@ -111,13 +192,15 @@ class TrackedPath:
         last-bit differences into visibly different metrics); the segments wholly inside
         the window are summed by ``functools.reduce`` over precomputed shares.
         """
-        a, end = self.along, along + length
-        last = len(a) - 2  # the last segment
+        end = along + length
+        self._reach(end)
+        a = self.along
+        last = len(a) - 2  # the last segment held (the path's last when the window passes it)
         first = bisect.bisect_right(a, along, start + 1) - 1  # first segment ending past along
         final = min(bisect.bisect_left(a, end) - 1, last)  # last segment starting before end
         total = covered = 0.0
         if first > last or final < first:  # the window lies beyond the path's end
-            return (total + self.curvature[-1] * length) / length
+            return (total + self._last_curvature * length) / length
         lo, hi = max(a[first], along), min(a[first + 1], end)
         if hi > lo:
             total += self._seg_curvature[first] * (hi - lo)
@@ -131,10 +214,11 @@ class TrackedPath:
             if covered < length and hi > a[final]:
                 total += self._seg_curvature[final] * (hi - a[final])
                 covered += hi - a[final]
-        return (total + self.curvature[-1] * (length - covered)) / length
+        return (total + self._last_curvature * (length - covered)) / length
 
     def point_at(self, along: float) -> tuple[float, float]:
         """Point at distance ``along`` from the start (end tangent extrapolated)."""
+        self._reach(along)
         a, i = self.along, self._hint
         # the segment a walk from the last foot reaches: forward while the next segment
         # starts before ``along``, else back to the last segment starting at or before it
@@ -182,9 +266,7 @@ def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPat
         l, dl, ddl = np.full(n, path.l[0]), np.zeros(n), np.zeros(n)
     n_ext = math.ceil(PATH_EXTENSION / resolution)
     ext = s1 + np.arange(1, n_ext + 1) * resolution
-    return TrackedPath(road.path_to_cartesian(
-        np.concatenate([s, ext]),
-        np.concatenate([l, np.full(n_ext, l[-1])]),
-        np.concatenate([dl, np.zeros(n_ext)]),
-        np.concatenate([ddl, np.zeros(n_ext)]),
-    ))
+    frenet = (np.concatenate([s, ext]), np.concatenate([l, np.full(n_ext, l[-1])]),
+              np.concatenate([dl, np.zeros(n_ext)]), np.concatenate([ddl, np.zeros(n_ext)]))
+    return TrackedPath.converted(
+        n + n_ext, lambda index: road.path_to_cartesian(*(a[index] for a in frenet)), CHUNK)

@@ -13,7 +13,13 @@ from scipy.interpolate import CubicHermiteSpline
 
 from planner.records import RefinedPath
 from testbench.road import CartesianPath, Road, Segment
-from testbench.tracked_path import PATH_EXTENSION, TrackedPath, hermite_resample, tracked_path
+from testbench.tracked_path import (
+    CHUNK,
+    PATH_EXTENSION,
+    TrackedPath,
+    hermite_resample,
+    tracked_path,
+)
 
 
 def loop_mean_curvature(path: TrackedPath, start: int, along: float, length: float) -> float:
@@ -125,7 +131,7 @@ def test_tracked_path_is_resampled_and_extended_at_the_end_offset():
     l = 1.75 * (1.0 - np.cos(math.pi * (s - 100.0) / 100.0))  # 0 -> 3.5 m
     dl = 1.75 * math.pi / 100.0 * np.sin(math.pi * (s - 100.0) / 100.0)
     path = RefinedPath(s=s, l=l, dl=dl, ddl=np.zeros_like(s), dddl=np.zeros_like(s))
-    tracked = tracked_path(road, path, 0.5)
+    tracked = tracked_path(road, path, 0.5).convert_all()
     assert len(tracked.x) == 201 + PATH_EXTENSION / 0.5
     assert tracked.x[0] == pytest.approx(100.0) and tracked.x[200] == pytest.approx(200.0)
     assert tracked.y[0] == pytest.approx(0.0) and tracked.y[200] == pytest.approx(3.5)
@@ -133,3 +139,44 @@ def test_tracked_path_is_resampled_and_extended_at_the_end_offset():
     assert tracked.y[-1] == pytest.approx(3.5)
     # halfway the cosine is at its steepest: heading atan(l') there
     assert tracked.heading[100] == pytest.approx(math.atan(1.75 * math.pi / 100.0), rel=1e-4)
+
+
+def _queries(path: TrackedPath, seed: int) -> list[object]:
+    """A driver's queries along the path: feet of points that move ahead, mean curvatures
+    over previews and look-ahead points, some reaching past the end."""
+    rng = np.random.default_rng(seed)
+    out: list[object] = []
+    x, y = 100.0, 0.0
+    for _ in range(120):
+        x += float(rng.uniform(0.0, 4.0))
+        y += float(rng.normal(0.0, 0.3))
+        foot = path.locate(x, y)
+        length = float(rng.choice([rng.uniform(0.5, 40.0), rng.uniform(100.0, 400.0)]))
+        out += [foot, path.mean_curvature(foot.index, foot.along, length),
+                path.point_at(foot.along + float(rng.uniform(0.0, 80.0)))]
+    return out
+
+
+@pytest.mark.parametrize("chunk", [2, 7, CHUNK])
+def test_a_path_converted_in_chunks_answers_as_the_whole_path(chunk):
+    """Chunks change nothing, to the last bit: every query and, once all is converted,
+    every held list equal those of the path converted at once."""
+    road = Road((Segment.straight(120.0), Segment.clothoid(150.0, 0.0, 1 / 300),
+                 Segment.arc(200.0, 1 / 300)), 2, 3.5)
+    rng = np.random.default_rng(3)
+    s = np.linspace(100.0, 330.0, 24)
+    refined = RefinedPath(s=s, l=rng.normal(0.0, 1.0, 24), dl=rng.normal(0.0, 0.02, 24),
+                          ddl=rng.normal(0.0, 1e-3, 24), dddl=np.zeros(24))
+    whole = tracked_path(road, refined, 0.5).convert_all()
+    assert whole.complete and len(whole.x) > 5 * chunk
+    for seed in range(3):
+        lazy = tracked_path(road, refined, 0.5)
+        lazy._chunk = chunk
+        eager = TrackedPath(CartesianPath(np.zeros(len(whole.x)), np.array(whole.x),
+                                          np.array(whole.y), np.array(whole.heading),
+                                          np.array(whole.curvature)))
+        assert _queries(lazy, seed) == _queries(eager, seed)
+        lazy.convert_all()
+        for name in ("x", "y", "heading", "curvature", "along", "_seg_curvature",
+                     "_seg_length", "_seg_turn"):
+            assert getattr(lazy, name) == getattr(eager, name), name
