@@ -86,9 +86,11 @@ class DaqpBackend:
         """
         np.subtract(upper, shift, out=self._row_upper)
         np.subtract(lower, shift, out=self._row_lower)
-        if np.greater(self._row_lower, self._row_upper, out=self._crossed).any():
+        # (count_nonzero and update's positional form: a third of ``any`` and of the
+        # keyword call's overhead, which count at 20 solves a cycle)
+        if np.count_nonzero(np.greater(self._row_lower, self._row_upper, out=self._crossed)):
             return QpResult(None, 0)
-        self._model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._sense)
+        self._model.update(None, f, None, self._upper, self._lower, self._sense)  # H, f, A, ...
         x, _, flag, info = self._model.solve()
         if flag == 1 and x is not None:
             return QpResult(x, info["iterations"])

@@ -22,8 +22,11 @@ vehicle's bare stepping rate beside it; scenario 1, the issue's yardstick, is ru
 medians, with the CPU time of each run beside its wall time (``rtf_cpu``: on a loaded
 machine an estimate of the idle real-time factor, since the loop runs on one core). Last,
 :func:`testbench.bench_startup.measure_startup` starts fresh interpreters.
-``targets`` puts every figure the speed issue names beside its target. Nothing here is
-asserted.
+``targets`` puts every figure the speed issue names beside its target, and
+``settings.reference_loop_start_s`` / ``reference_loop_end_s`` time a fixed pure-Python loop
+(:func:`reference_loop_s`) before and after the rest: the pace of a shared machine moves by
+a factor of two from day to day, and these say at which pace the figures were taken.
+Nothing here is asserted.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ SCALING_SITUATIONS, SCALING_REPEATS, MANY_TARGETS = 20, 3, 50
 COSIM_SCENARIO, COSIM_REPEATS = "scenario1", 3
 STARTUP_REPEATS = 5
 THROUGHPUT_SECONDS = 10.0
+REFERENCE_LOOP, REFERENCE_REPEATS = 2_000_000, 5
 _RATIO_KEYS = ("cycle_median_s", "cycle_p95_s", "search", "corridor", "mpc")
 
 
@@ -197,8 +201,21 @@ def check_targets(results: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return out
 
 
+def reference_loop_s(repeats: int = REFERENCE_REPEATS) -> float:
+    """Median wall time [s] of a fixed pure-Python loop (the sum of the first
+    :data:`REFERENCE_LOOP` squares): how fast this machine runs Python code at the moment,
+    so that figures taken on a shared machine on different days can be compared."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sum(i * i for i in range(REFERENCE_LOOP))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
     """All measurements as the JSON object described in the module docstring."""
+    reference_start = reference_loop_s()
     progress("bench: planners (interleaved, same inputs)")
     planners = {kind: entry.make(entry.default_config()) for kind, entry in SHIPPED.items()}
     timing: dict[str, Any] = measure_planners(
@@ -212,11 +229,14 @@ def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any
     )
     cosim = _cosim(progress)
     progress("bench: start-up of testbench run (fresh interpreters)")
+    startup = measure_startup(STARTUP_REPEATS)
     results: dict[str, Any] = {
         "planner": timing,
         "cosim": cosim,
-        "startup": measure_startup(STARTUP_REPEATS),
+        "startup": startup,
         "settings": {
+            "reference_loop_start_s": reference_start,
+            "reference_loop_end_s": reference_loop_s(),
             "situations": SITUATIONS, "repeats": REPEATS, "cpu_count": os.cpu_count(),
             "python": platform.python_version(), "machine": platform.machine(),
             "scaling_situations": SCALING_SITUATIONS, "scaling_repeats": SCALING_REPEATS,
@@ -272,6 +292,9 @@ def format_table(results: dict[str, Any]) -> str:
                  f", loop {s['loop']:.3f}, metrics {s['metrics']:.3f}, run {s['run']:.3f}, FMU "
                  f"{s['fmu_load']:.3f}, set-up {s['setup']:.3f}); without the metrics "
                  f"module's imports {s['without_metrics_imports_s']:.3f} s")
+    ref = results["settings"]
+    lines.append(f"this machine's pace: the reference loop took {ref['reference_loop_start_s']:.3f}"
+                 f" s at the start, {ref['reference_loop_end_s']:.3f} s at the end")
     lines.append("")
     lines.append("figure                       value            target              met")
     for name, t in results["targets"].items():

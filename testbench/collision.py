@@ -8,12 +8,13 @@ convex polygons is the smallest distance from a vertex of one to an edge of the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class Footprint:
-    """A rectangle: centre (x, y), heading ``yaw`` [rad], ``length`` along it, ``width``."""
+class Footprint(NamedTuple):
+    """A rectangle: centre (x, y), heading ``yaw`` [rad], ``length`` along it, ``width``.
+    (A named tuple: the loop makes one per car per step, and it is made in half the time
+    of a frozen dataclass.)"""
 
     x: float
     y: float
@@ -54,24 +55,32 @@ def overlap(a: Footprint, b: Footprint) -> bool:
     return not (_separated(a, b, b.corners()) or _separated(b, a, a.corners()))
 
 
-def _point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    dx, dy = bx - ax, by - ay
-    t = min(max(((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
-    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+def _edges(corners: tuple[tuple[float, float], ...]) -> list[tuple[float, float, float, float,
+                                                                   float]]:
+    """Each edge of a polygon as its start, direction and squared length."""
+    out = []
+    for k, (ax, ay) in enumerate(corners):
+        bx, by = corners[(k + 1) % len(corners)]
+        dx, dy = bx - ax, by - ay
+        out.append((ax, ay, dx, dy, dx * dx + dy * dy))
+    return out
 
 
 def distance(a: Footprint, b: Footprint) -> float:
-    """Smallest distance between the rectangles (0 when they overlap)."""
+    """Smallest distance between the rectangles (0 when they overlap): from every corner of
+    each to every edge of the other (the foot of the corner clamped to the edge), with each
+    edge's direction and squared length computed once."""
     if overlap(a, b):
         return 0.0
     ca, cb = a.corners(), b.corners()
-    best = math.inf
-    for p, q in ((ca, cb), (cb, ca)):
-        for px, py in p:
-            for k in range(4):
-                (ax, ay), (bx, by) = q[k], q[(k + 1) % 4]
-                best = min(best, _point_segment(px, py, ax, ay, bx, by))
-    return best
+    hypot = math.hypot
+    return min(math.inf, *(
+        hypot(px - ax - t * dx, py - ay - t * dy)
+        for p, q in ((ca, _edges(cb)), (cb, _edges(ca)))
+        for px, py in p
+        for ax, ay, dx, dy, d2 in q
+        for t in (min(max(((px - ax) * dx + (py - ay) * dy) / d2, 0.0), 1.0),)
+    ))
 
 
 def distance_lower_bound(a: Footprint, b: Footprint) -> float:

@@ -54,7 +54,7 @@ blocked and ok does not switch the brake on and off.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -64,10 +64,9 @@ from testbench.speed_control import Leader
 from testbench.traffic import Target
 
 
-@dataclass(frozen=True)
-class EgoLongitudinal:
+class EgoLongitudinal(NamedTuple):
     """What gap keeping needs of the ego: station, speed, bumper offset, half width and
-    lateral offset."""
+    lateral offset. (A named tuple: one is made every step.)"""
 
     s: float
     speed: float

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 from testbench.goal import Goal
 from testbench.overrides import check_ranges
@@ -61,10 +61,9 @@ class MonitorConfig:
                       "reverse_speed": 100.0})
 
 
-@dataclass(frozen=True)
-class EgoSample:
+class EgoSample(NamedTuple):
     """The ego at one controller step: time, vehicle outputs, Frenet pose and the road's
-    heading at ``s``."""
+    heading at ``s``. (A named tuple: one is made every step.)"""
 
     t: float
     out: VehicleOutputs

@@ -25,15 +25,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from testbench.controller_config import GapConfig, SpeedConfig
 
 
-@dataclass(frozen=True)
-class Leader:
+class Leader(NamedTuple):
     """An obstacle ahead in the ego's path: bumper-to-bumper gap [m], its speed [m/s] and
-    the deepest deceleration [m/s²] it may ask for."""
+    the deepest deceleration [m/s²] it may ask for. (A named tuple: the loop makes them
+    every step.)"""
 
     gap: float
     speed: float

@@ -23,7 +23,7 @@ import itertools
 import math
 import operator
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,11 +39,11 @@ def wrap_angle(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
-@dataclass(frozen=True)
-class PathPoint:
+class PathPoint(NamedTuple):
     """The foot of a point on a :class:`TrackedPath`: index of the polyline segment, signed
     lateral error (positive when the point is left of the path), heading and distance along
-    the path (curvature is read over a preview with :meth:`TrackedPath.mean_curvature`)."""
+    the path (curvature is read over a preview with :meth:`TrackedPath.mean_curvature`).
+    (A named tuple: two are made every step.)"""
 
     index: int
     error: float

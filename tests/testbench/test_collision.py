@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from testbench.collision import Footprint, distance, distance_lower_bound, overlap
@@ -40,3 +41,27 @@ def test_crossing_boxes_overlap_and_bound_is_lower():
     assert overlap(a, b)
     far = Footprint(30.0, 4.0, 0.3, 4.9, 1.9)
     assert distance_lower_bound(a, far) <= distance(a, far)
+
+
+def _walk_distance(a: Footprint, b: Footprint) -> float:
+    """Reference: every corner against every edge of the other, one point-segment distance
+    at a time."""
+    if overlap(a, b):
+        return 0.0
+    best = math.inf
+    for p, q in ((a.corners(), b.corners()), (b.corners(), a.corners())):
+        for px, py in p:
+            for k in range(4):
+                (ax, ay), (bx, by) = q[k], q[(k + 1) % 4]
+                dx, dy = bx - ax, by - ay
+                t = min(max(((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
+                best = min(best, math.hypot(px - ax - t * dx, py - ay - t * dy))
+    return best
+
+
+def test_distance_is_the_corner_edge_walk_to_the_last_bit():
+    rng = np.random.default_rng(11)
+    for _ in range(2000):
+        a = Footprint(*rng.normal(0.0, 5.0, 2), rng.uniform(-4, 4), *rng.uniform(1.0, 6.0, 2))
+        b = Footprint(*rng.normal(0.0, 5.0, 2), rng.uniform(-4, 4), *rng.uniform(1.0, 6.0, 2))
+        assert distance(a, b) == _walk_distance(a, b)
