@@ -12,8 +12,9 @@ ref / new of the medians:
 
 * ``process_s``: the whole ``testbench run`` process (start-up, loop, metrics, writing);
   ``process_cpu_s`` its CPU time, less sensitive to the load of a shared machine;
-* ``loop_s``: the co-simulation loop (run.json ``wall_time_s``), ``planner_s`` the planner's
-  part of it and ``loop_without_planner_s`` the rest;
+* ``loop_s``: the co-simulation loop (run.json ``wall_time_s``), ``loop_cpu_s`` its CPU
+  time (run.json ``cpu_time_s``; NaN for a revision that does not record it), ``planner_s``
+  the planner's part of it and ``loop_without_planner_s`` the rest;
 * ``after_loop_s``: process minus start-up minus loop (metrics, run-folder writing, exit);
 * ``startup_s``: imports + FMU load + set-up in a fresh interpreter;
 * ``write_plans_s``, ``write_timeseries_s``, ``write_targets_s``: the run-folder writers of
@@ -106,6 +107,8 @@ def run_once(tree: Path, args: argparse.Namespace, out: Path) -> dict[str, Any]:
         "process_s": process,
         "process_cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
         "loop_s": m["wall_time_s"], "planner_s": m["plan_time_total_s"],
+        # the loop's CPU time (run.json has it since it was added; NaN for older revisions)
+        "loop_cpu_s": m.get("cpu_time_s", math.nan),
         "metrics": {k: v for k, v in m.items() if k not in timing},
         **json.loads(writing.stdout.strip().splitlines()[-1]),
     }
@@ -141,7 +144,8 @@ def compare(args: argparse.Namespace) -> dict[str, Any]:
                 sample["startup_without_metrics_imports_s"] = (startup["total_s"]
                                                                - startup["metrics"])
                 samples[side].append(sample)
-    keys = ("process_s", "process_cpu_s", "loop_s", "planner_s", "loop_without_planner_s",
+    keys = ("process_s", "process_cpu_s", "loop_s", "loop_cpu_s", "planner_s",
+            "loop_without_planner_s",
             "after_loop_s", "startup_s", "startup_cpu_s", "startup_without_metrics_imports_s",
             *WRITERS)
     for side_samples in samples.values():

@@ -107,22 +107,12 @@ def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, flo
     }
 
 
-@dataclass(frozen=True, eq=False)
-class _Run:
-    """A closed-loop run and the CPU time [s] this process spent on it."""
-
-    result: SimResult
-    cpu_time: float
-
-
-def _simulate(name: str, vehicle_kind: str, controller: str) -> _Run:
+def _simulate(name: str, vehicle_kind: str, controller: str) -> SimResult:
     sc = scenarios.load(name)
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner("proposed", sc, vehicle.geometry)
     try:
-        cpu0 = time.process_time()
-        result = CoSimulation(sc, planner, vehicle, controller).run()
-        return _Run(result, time.process_time() - cpu0)
+        return CoSimulation(sc, planner, vehicle, controller).run()
     finally:
         vehicle.close()
 
@@ -136,9 +126,8 @@ def _vehicle_rate(name: str, vehicle_kind: str) -> float:
         vehicle.close()
 
 
-def _summary(runs: list[_Run]) -> dict[str, Any]:
+def _summary(results: list[SimResult]) -> dict[str, Any]:
     """Medians over repeated runs of one scenario, vehicle and driver."""
-    results = [r.result for r in runs]
     walls = [r.wall_time for r in results]
     plans = [sum(c.wall for c in r.cycles) for r in results]
     sim = results[0].sim_time
@@ -150,8 +139,8 @@ def _summary(runs: list[_Run]) -> dict[str, Any]:
         "plan_time_total_s": statistics.median(plans),
         "rtf_without_planner": statistics.median(sim / (w - p) for w, p in zip(walls, plans,
                                                                               strict=True)),
-        "cpu_time_s": statistics.median(r.cpu_time for r in runs),
-        "rtf_cpu": statistics.median(sim / r.cpu_time for r in runs),
+        "cpu_time_s": statistics.median(r.cpu_time for r in results),
+        "rtf_cpu": statistics.median(sim / r.cpu_time for r in results),
         "runs": len(results),
     }
 
@@ -159,7 +148,7 @@ def _summary(runs: list[_Run]) -> dict[str, Any]:
 def _cosim(progress: Callable[[str], None]) -> dict[str, Any]:
     """Scenario 1 repeated with every vehicle and driver (interleaved), the other scenarios
     once with Stanley; each vehicle's bare stepping rate."""
-    runs: dict[tuple[str, str], list[_Run]] = {}
+    runs: dict[tuple[str, str], list[SimResult]] = {}
     for repeat in range(COSIM_REPEATS):
         for kind in VEHICLE_KINDS:
             for controller in CONTROLLERS:

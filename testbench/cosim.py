@@ -95,6 +95,7 @@ class SimResult:
     min_gap: float
     sim_time: float
     wall_time: float
+    cpu_time: float  # [s] this process's CPU time during the loop (steadier on a busy machine)
     monitor_metrics: dict[str, float]
 
 
@@ -149,7 +150,7 @@ class CoSimulation:
         collisions = 0
         status, message = "completed", f"simulated {sc.duration:g} s"
         rows = 0
-        wall0 = time.perf_counter()
+        wall0, cpu0 = time.perf_counter(), time.process_time()
         plan: Plan | None = None
         tracked: TrackedPath | None = None
         held: RefinedPath | None = None  # the lane held during minimal-risk braking
@@ -218,8 +219,11 @@ class CoSimulation:
                     status, message = "collision", f"collision with a target at t = {t:.2f} s"
                     break
                 sample = EgoSample(t, out, s, l, road.pose_at(s)[2])
-                verdict = next((v for m in monitors if (v := m.check(sample)) is not None),
-                               None)
+                verdict = None
+                for monitor in monitors:
+                    verdict = monitor.check(sample)
+                    if verdict is not None:
+                        break
                 if verdict is not None:
                     status, message = verdict.status, verdict.message
                     break
@@ -232,7 +236,7 @@ class CoSimulation:
         except Exception as exc:  # any failure midway still yields a run folder
             status = "aborted"
             message = f"{type(exc).__name__} at t = {rows * dt:.2f} s: {exc}"
-        wall = time.perf_counter() - wall0
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         return SimResult(
             status=status, message=message,
             log={name: log[:rows, i].copy() for i, name in enumerate(LOG_COLUMNS)},
@@ -241,7 +245,7 @@ class CoSimulation:
                                   dtype=float).reshape(-1, 2),
             target_log=target_log[:rows].copy(), snapshots=snapshots, cycles=cycles,
             collisions=collisions, min_gap=min_gap, sim_time=max(rows - 1, 0) * dt,
-            wall_time=wall,
+            wall_time=wall, cpu_time=cpu,
             monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
         )
 

@@ -50,7 +50,7 @@ JERK_CUTOFF_HZ = 5.0
 MIN_CURVATURE_SPEED = 1.0  # [m/s]
 TIMING_METRICS: tuple[str, ...] = (
     "plan_time_mean_s", "plan_time_median_s", "plan_time_p95_s", "plan_time_total_s",
-    "wall_time_s", "real_time_factor",
+    "wall_time_s", "real_time_factor", "cpu_time_s",
 )
 _PER_PLAN: dict[str, str] = {  # run.json name -> field of path_quality.PathFigures
     "path_ddl_max": "ddl_max",
@@ -151,6 +151,7 @@ def compute(result: SimResult, road: Road, geometry: VehicleGeometry) -> Metrics
         "collisions": result.collisions,
         "sim_time_s": result.sim_time,
         "wall_time_s": result.wall_time,
+        "cpu_time_s": result.cpu_time,
         "real_time_factor": result.sim_time / result.wall_time if result.wall_time > 0 else 0.0,
         "tracking_error_median_m": float(np.median(tracking)) if tracking.size else 0.0,
         "tracking_error_max_m": float(np.max(tracking)) if tracking.size else 0.0,

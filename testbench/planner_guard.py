@@ -70,10 +70,11 @@ def plan_problem(plan: object, inp: PlanningInput, tolerance: float) -> str | No
         shapes = ", ".join(f"{name} {a.shape}" for name, a in zip(_PATH_FIELDS, arrays,
                                                                    strict=True))
         return f"path arrays must be 1-D, equally long and >= 2 stations ({shapes})"
-    for name, a in zip(_PATH_FIELDS, arrays, strict=True):
-        if not np.isfinite(a).all():
-            bad = int(np.argmin(np.isfinite(a)))
-            return f"path.{name} holds a non-finite value at station {bad}"
+    if not np.isfinite(arrays).all():  # one check every cycle, the details when it fails
+        for name, a in zip(_PATH_FIELDS, arrays, strict=True):
+            if not np.isfinite(a).all():
+                bad = int(np.argmin(np.isfinite(a)))
+                return f"path.{name} holds a non-finite value at station {bad}"
     s, l = arrays[0], arrays[1]
     if not (np.diff(s) > 0.0).all():
         return "path.s is not strictly increasing"

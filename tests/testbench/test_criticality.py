@@ -76,7 +76,8 @@ def _result(duration, ego_v, ego_l, targets):
                      target_ids=tuple(f"T{j}" for j in range(len(targets))),
                      target_sizes=np.tile([4.0, 1.8], (len(targets), 1)), target_log=target_log,
                      snapshots=[], cycles=[], collisions=0, min_gap=math.inf,
-                     sim_time=duration, wall_time=1.0, monitor_metrics={})
+                     sim_time=duration, wall_time=1.0, cpu_time=1.0,
+                     monitor_metrics={})
 
 
 def test_nearest_target_ahead_in_the_ego_lane():

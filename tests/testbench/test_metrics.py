@@ -38,7 +38,7 @@ def _result(plans):
                      target_sizes=np.zeros((0, 2)),
                      target_log=np.zeros((t.size, 0, len(TARGET_LOG_FIELDS))), snapshots=[],
                      cycles=cycles, collisions=0, min_gap=math.inf, sim_time=float(t[-1]),
-                     wall_time=1.0, monitor_metrics={})
+                     wall_time=1.0, cpu_time=1.0, monitor_metrics={})
 
 
 def test_path_metrics_aggregate_over_cycles():
