@@ -4,4 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check .
-.venv/bin/python -m pytest -q "$@"
+# two workers (pytest-xdist); modules that share a session fixture's runs stay on one worker
+# (their xdist_group marks), so the paper runs and the report are computed once
+.venv/bin/python -m pytest -q -n 2 --dist loadgroup "$@"

@@ -18,6 +18,9 @@ from reports.snapshot import default_instants, snapshot_figsize
 from reports.table2 import table2_grid, table2_rows
 from reports.timeseries_plots import BIRDSEYE_FIGSIZE, COMPUTE_FIGSIZE, SIGNAL_FIGSIZE
 
+# with pytest-xdist, on one worker: these modules share the built report (session fixture)
+pytestmark = pytest.mark.xdist_group("reports")
+
 SCENARIO_FIGURES = {
     "lat_acc_jerk": SIGNAL_FIGSIZE,
     "curvature_steering": SIGNAL_FIGSIZE,

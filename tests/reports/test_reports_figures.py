@@ -22,6 +22,9 @@ from reports.snapshot import _edges, default_instants
 from reports.timeseries_plots import CURVATURE, LATERAL, birdseye_figure, signal_figure
 from testbench.runfolder import PlanSnapshot
 
+# with pytest-xdist, on one worker: these modules share the built report (session fixture)
+pytestmark = pytest.mark.xdist_group("reports")
+
 
 def _snap(t, reach):
     path_s = np.linspace(0.0, 50.0, 11)

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import pytest
 from matplotlib.text import Text
 from pypdf import PdfReader
 
 from reports.pdf import RUN_COLUMNS, run_table, summary_pages
 from reports.runs import group_by_scenario, load_report_run
+
+# with pytest-xdist, on one worker: these modules share the built report (session fixture)
+pytestmark = pytest.mark.xdist_group("reports")
 
 
 def _groups(run_dirs):

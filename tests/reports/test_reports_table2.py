@@ -5,8 +5,13 @@ from __future__ import annotations
 import csv
 import json
 
+import pytest
+
 from reports.paper_values import PAPER_VALUES, paper_scenario_key, paper_value
 from reports.table2 import ALL_FEATURES, EXTRA_FEATURES, format_number, ours_header
+
+# with pytest-xdist, on one worker: these modules share the built report (session fixture)
+pytestmark = pytest.mark.xdist_group("reports")
 
 
 def _metrics(built):

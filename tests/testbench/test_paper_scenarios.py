@@ -20,6 +20,9 @@ from testbench.profiles import load_profile, with_profile
 from testbench.run import make_planner
 from vehicle.factory import make_vehicle
 
+# with pytest-xdist, on one worker: these modules share the paper runs (session fixture)
+pytestmark = pytest.mark.xdist_group("paper")
+
 TS, TL = TARGET_LOG_FIELDS.index("s"), TARGET_LOG_FIELDS.index("l")
 
 

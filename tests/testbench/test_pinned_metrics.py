@@ -28,6 +28,9 @@ from pathlib import Path
 import pytest
 from paper_runs import COMBINATIONS, pinned_metrics, run_key
 
+# with pytest-xdist, on one worker: these modules share the paper runs (session fixture)
+pytestmark = pytest.mark.xdist_group("paper")
+
 PIN_FILE = Path(__file__).parent / "data" / "paper_metrics.json"
 REL_TOL = 1e-9
 
