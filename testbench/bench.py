@@ -25,7 +25,7 @@ machine an estimate of the idle real-time factor, since the loop runs on one cor
 ``targets`` puts every figure the speed issue names beside its target, and
 ``settings.reference_loop_start_s`` / ``reference_loop_end_s`` time a fixed pure-Python loop
 (:func:`reference_loop_s`) before and after the rest: the pace of a shared machine moves by
-a factor of two from day to day, and these say at which pace the figures were taken.
+a factor of two to four from day to day, and these say at which pace the figures were taken.
 Nothing here is asserted.
 """
 
@@ -218,12 +218,11 @@ def run_bench(progress: Callable[[str], None] = lambda _: None) -> dict[str, Any
     )
     cosim = _cosim(progress)
     progress("bench: start-up of testbench run (fresh interpreters)")
-    startup = measure_startup(STARTUP_REPEATS)
     results: dict[str, Any] = {
         "planner": timing,
         "cosim": cosim,
-        "startup": startup,
-        "settings": {
+        "startup": measure_startup(STARTUP_REPEATS),
+        "settings": {  # (a dict literal evaluates in order: the end pace follows start-up)
             "reference_loop_start_s": reference_start,
             "reference_loop_end_s": reference_loop_s(),
             "situations": SITUATIONS, "repeats": REPEATS, "cpu_count": os.cpu_count(),

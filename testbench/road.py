@@ -317,11 +317,12 @@ class Road:
         u = s - self._starts[i]
         if i == 0 and (u < 0.0).any():  # tangent before the start (u < 0) continues straight
             before = u < 0.0
-            xs, ys, ths = _segment_points(seg, *self._poses[i], np.where(before, 0.0, u))
+            u_in = np.where(before, 0.0, u)
+            xs, ys, ths = _segment_points(seg, *self._poses[i], u_in)
             x0, y0, th0 = self._poses[0]
             return (np.where(before, x0 + u * math.cos(th0), xs),
                     np.where(before, y0 + u * math.sin(th0), ys), np.where(before, th0, ths),
-                    np.where(before, 0.0, seg.k0 + seg.sharpness * np.where(before, 0.0, u)),
+                    np.where(before, 0.0, seg.k0 + seg.sharpness * u_in),
                     np.where(before, 0.0, seg.sharpness))
         xs, ys, ths = _segment_points(seg, *self._poses[i], u)
         return xs, ys, ths, seg.k0 + seg.sharpness * u, np.full_like(s, seg.sharpness)
