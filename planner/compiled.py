@@ -92,6 +92,8 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     i64, ptr = ctypes.c_int64, ctypes.c_void_p
     lib.layered_search.argtypes = (i64, i64, i64, ptr, ptr, i64, ptr, ptr, ptr)
     lib.layered_search.restype = ctypes.c_int
+    lib.receding_steps.argtypes = (ptr, i64, ptr, ptr, ptr, ptr, ptr, ptr, ptr)
+    lib.receding_steps.restype = i64
     return lib
 
 

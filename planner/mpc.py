@@ -83,6 +83,7 @@ import numpy as np
 
 from planner.config import EgoGeometry, MpcConfig
 from planner.qp import QpBackend
+from planner.receding_kernel import FAILED
 from planner.records import Corridor, FloatArray, PlannerInputError, RefinedPath
 
 # [m] a start state this close to a corridor row's bound is on it, not outside: a state
@@ -353,6 +354,58 @@ def _widen_for_start(
         hi[sub] = np.maximum(hi[sub], np.maximum(start[sub], free[sub]))
 
 
+@dataclass(eq=False)
+class _RecedingRun:
+    """The state of one receding horizon (:func:`receding_horizon`): its states (N + 1, 3)
+    and inputs (N + 1,), the first ``banded`` solves the consistency band still reaches, and
+    the DAQP iterations so far."""
+
+    mpc: CondensedMpc
+    backend: QpBackend
+    bounds: HorizonBounds
+    f_ref: FloatArray
+    states: FloatArray
+    inputs: FloatArray
+    banded: int
+    iterations: int = 0
+
+    def step(self, k: int, failed: bool = False) -> bool:
+        """Receding step k in Python (the form the compiled steps reproduce, and every step
+        they leave to it): solve, retry as :func:`receding_horizon` says, apply the first
+        input. ``failed``: the step's first solve was made (by the kernel) and failed.
+        False when no solve succeeded."""
+        mpc, backend, n = self.mpc, self.backend, self.mpc.config.horizon
+        # the matrix-vector products are ndarray.dot, the same BLAS call as the @ operator,
+        # with less overhead
+        x = self.states[k]
+        shift = mpc.Mx.dot(x)
+        f = mpc.Fx.dot(x) - self.f_ref[k]
+        lower, upper = self.bounds.lower[k], self.bounds.upper[k]
+        u, its = None, 0
+        if not failed:
+            if k == 0 and _violates_first_rows(mpc, x, lower, upper):
+                lower, upper = lower.copy(), upper.copy()
+                _widen_for_start(mpc, x, shift, lower, upper)
+            u, its = backend.solve(f, lower, upper, shift)
+            self.iterations += its
+        if u is None and k < self.banded:
+            self.banded = 0
+            self.bounds.lower[:, 5 * n :], self.bounds.upper[:, 5 * n :] = -np.inf, np.inf
+            lower[5 * n :], upper[5 * n :] = -np.inf, np.inf
+            u, its = backend.solve(f, lower, upper, shift)
+            self.iterations += its
+        if u is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
+            lower, upper = lower.copy(), upper.copy()
+            _widen_for_start(mpc, x, shift, lower, upper)
+            u, its = backend.solve(f, lower, upper, shift)
+            self.iterations += its
+        if u is None:
+            return False
+        self.inputs[k] = u[0]
+        self.states[k + 1] = mpc.A.dot(x) + mpc.B * self.inputs[k]
+        return True
+
+
 @dataclass(frozen=True, eq=False)
 class RecedingResult:
     """Refined path (None when a solve failed), solves done and summed solver iterations."""
@@ -380,50 +433,43 @@ def receding_horizon(
     that the old path can no longer be kept), that solve is repeated without it and the band
     is dropped for the rest of the cycle. Returns N + 1 points s, l, l', l'', l''' (the last
     l''' is 0: no input follows it).
+
+    Where the back end has compiled steps (:meth:`planner.qp.QpBackend.kernel`: DAQP), the
+    regular steps run in one call of the kernel, to the same bits; the start state outside
+    its first rows, crossed bounds and a failed solve are handled here
+    (:meth:`_RecedingRun.step`).
     """
     n = mpc.config.horizon
     if ddl_bounds is None:
         ddl_bounds = (np.full(corridor.s.size, -np.inf), np.full(corridor.s.size, np.inf))
     bounds = horizon_bounds(mpc, corridor, ddl_bounds, band, band_width)
-    banded = 0 if band is None else band.size  # the first solves the band still reaches
     f_ref = bounds.l_ref @ mpc.Fr.T  # the reference part of f for all N solves at once
-    states = np.empty((n + 1, 3))
-    inputs = np.zeros(n + 1)
-    states[0] = x_start
-    iterations = 0
-    # the loop below runs N times a cycle: its matrix-vector products are ndarray.dot, the
-    # same BLAS call as the @ operator, with less overhead
-    A, B, Fx, Mx = mpc.A, mpc.B, mpc.Fx, mpc.Mx
-    for k in range(n):
-        x = states[k]
-        shift = Mx.dot(x)
-        f = Fx.dot(x) - f_ref[k]
-        lower, upper = bounds.lower[k], bounds.upper[k]
-        if k == 0 and _violates_first_rows(mpc, x, lower, upper):
-            lower, upper = lower.copy(), upper.copy()
-            _widen_for_start(mpc, x, shift, lower, upper)
-        u, its = backend.solve(f, lower, upper, shift)
-        iterations += its
-        if u is None and k < banded:
-            banded = 0
-            bounds.lower[:, 5 * n :], bounds.upper[:, 5 * n :] = -np.inf, np.inf
-            lower[5 * n :], upper[5 * n :] = -np.inf, np.inf
-            u, its = backend.solve(f, lower, upper, shift)
-            iterations += its
-        if u is None and k > 0 and _violates_first_rows(mpc, x, lower, upper):
-            lower, upper = lower.copy(), upper.copy()
-            _widen_for_start(mpc, x, shift, lower, upper)
-            u, its = backend.solve(f, lower, upper, shift)
-            iterations += its
-        if u is None:
-            return RecedingResult(path=None, solves=k + 1, iterations=iterations)
-        inputs[k] = u[0]
-        states[k + 1] = A.dot(x) + B * inputs[k]
+    run = _RecedingRun(mpc, backend, bounds, f_ref, np.empty((n + 1, 3)), np.zeros(n + 1),
+                       banded=0 if band is None else band.size)
+    run.states[0] = x_start
+    kernel = backend.kernel((mpc.A, mpc.B, mpc.Fx, mpc.Mx))
+    k = 0
+    while k < n:
+        failed = False
+        if kernel is not None and (k > 0 or not _violates_first_rows(
+                mpc, run.states[0], bounds.lower[0], bounds.upper[0])):
+            steps = kernel.run(k, run.states, run.inputs, bounds.lower, bounds.upper, f_ref)
+            run.iterations += steps.iterations
+            k = steps.stop
+            if k == n:
+                break
+            if steps.why == FAILED:
+                backend.set_up()
+            failed = True
+        if not run.step(k, failed):
+            return RecedingResult(path=None, solves=k + 1, iterations=run.iterations)
+        k += 1
+    states, inputs = run.states, run.inputs
     s = corridor.s[0] + mpc.ds * np.arange(n + 1)
     path = RefinedPath(
         s=s, l=states[:, 0].copy(), dl=states[:, 1].copy(), ddl=states[:, 2].copy(), dddl=inputs
     )
-    return RecedingResult(path=path, solves=n, iterations=iterations)
+    return RecedingResult(path=path, solves=n, iterations=run.iterations)
 
 
 def closed_loop_poles(config: MpcConfig, ds: float) -> FloatArray:

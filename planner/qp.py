@@ -11,9 +11,10 @@ from __future__ import annotations
 
 from typing import NamedTuple, Protocol
 
-import daqp
 import numpy as np
 
+from planner.daqp_workspace import DaqpWorkspace
+from planner.receding_kernel import Matrices, RecedingKernel, make_kernel
 from planner.records import FloatArray, PlannerInputError
 
 _OSQP_RHO = 0.1  # OSQP's default step size, where every solve starts
@@ -36,11 +37,20 @@ class QpBackend(Protocol):
         """Solve with new linear term and row bounds ``lower - shift``, ``upper - shift``."""
         ...
 
+    def kernel(self, mats: Matrices) -> RecedingKernel | None:
+        """The compiled receding steps (:mod:`planner.receding_kernel`) for the condensed
+        MPC's (A, B, Fx, Mx) on this back end, or None (the steps run in Python)."""
+        ...
+
+    def set_up(self) -> None:
+        """Start from a fresh solver state (after a failed solve in a kernel)."""
+        ...
+
 
 class DaqpBackend:
     """DAQP (dense dual active set) with one workspace, set up once: H is factorised and M
     stored at construction (and again only after a failed solve), so a solve only updates f
-    and the bounds. Simple bounds come
+    and the bounds (:class:`planner.daqp_workspace.DaqpWorkspace`). Simple bounds come
     first, then the rows of M. Every solve resets the sense flags to 0 (ordinary inactive
     inequalities), so it starts from an empty active set whatever was solved before: the
     result depends only on its own data, never on the previous solve."""
@@ -48,35 +58,26 @@ class DaqpBackend:
     def __init__(self, H: FloatArray, M: FloatArray, u_max: float) -> None:
         n = H.shape[0]
         self._n = n
-        self._upper = np.empty(n + M.shape[0])
-        self._lower = np.empty(n + M.shape[0])
-        self._upper[:n] = u_max
-        self._lower[:n] = -u_max
-        self._upper[n:] = np.inf
-        self._lower[n:] = -np.inf
-        self._sense = np.zeros(n + M.shape[0], dtype=np.int32)
-        self._row_upper, self._row_lower = self._upper[n:], self._lower[n:]  # views
+        upper, lower = np.empty(n + M.shape[0]), np.empty(n + M.shape[0])
+        upper[:n], lower[:n] = u_max, -u_max
+        self.workspace = DaqpWorkspace(H, M, upper, lower)
+        self._row_upper, self._row_lower = upper[n:], lower[n:]  # views
         self._crossed = np.empty(M.shape[0], dtype=bool)
-        self._H = np.ascontiguousarray(H, dtype=float)
-        self._M = np.ascontiguousarray(M, dtype=float)
-        self._model = self._set_up()
+        self._kernel: tuple[FloatArray, RecedingKernel | None] | None = None
+        self.set_up()
 
-    def _set_up(self) -> daqp.Model:
-        """A fresh workspace: factorises H and stores M (the expensive part of a DAQP solve)."""
+    def set_up(self) -> None:
+        """A fresh workspace: factorises H and stores M (the expensive part of a DAQP
+        solve); after a failed solve, whose state the next update would not clear."""
         # set up with the rows unbounded: the bounds of the solve that failed may be crossed,
         # which DAQP's set-up would reject as an overdetermined initial active set
-        self._upper[self._n :] = np.inf
-        self._lower[self._n :] = -np.inf
-        self._sense[:] = 0
-        model = daqp.Model()
-        flag, _ = model.setup(
-            self._H, np.zeros(self._n), self._M, self._upper, self._lower, self._sense
-        )
+        self._row_upper[:] = np.inf
+        self._row_lower[:] = -np.inf
+        flag = self.workspace.set_up()
         if flag < 0:
             raise PlannerInputError(
                 f"DAQP set-up failed (exit flag {flag}); expected a positive definite H"
             )
-        return model
 
     def solve(self, f: FloatArray, lower: FloatArray, upper: FloatArray,
               shift: FloatArray) -> QpResult:
@@ -86,18 +87,22 @@ class DaqpBackend:
         """
         np.subtract(upper, shift, out=self._row_upper)
         np.subtract(lower, shift, out=self._row_lower)
-        # (count_nonzero and update's positional form: a third of ``any`` and of the
-        # keyword call's overhead, which count at 20 solves a cycle)
         if np.count_nonzero(np.greater(self._row_lower, self._row_upper, out=self._crossed)):
             return QpResult(None, 0)
-        self._model.update(None, f, None, self._upper, self._lower, self._sense)  # H, f, A, ...
-        x, _, flag, info = self._model.solve()
-        if flag == 1 and x is not None:
-            return QpResult(x, info["iterations"])
-        # an infeasible solve leaves state in the workspace that the next update does not
-        # clear (the next solve would then differ from a solve from scratch): start anew
-        self._model = self._set_up()
-        return QpResult(None, info["iterations"])
+        workspace = self.workspace
+        workspace.f[:] = f
+        flag, iterations = workspace.solve()
+        if flag == 1:
+            return QpResult(workspace.x.copy(), iterations)
+        self.set_up()
+        return QpResult(None, iterations)
+
+    def kernel(self, mats: Matrices) -> RecedingKernel | None:
+        """The compiled steps on this workspace, made on first use for these matrices (the
+        planner keeps one back end per condensed MPC)."""
+        if self._kernel is None or self._kernel[0] is not mats[3]:
+            self._kernel = (mats[3], make_kernel(self.workspace, mats))
+        return self._kernel[1]
 
 
 class OsqpBackend:
@@ -159,6 +164,13 @@ class OsqpBackend:
         return QpResult(
             x=self._unwhiten @ result.x if ok else None, iterations=int(result.info.iter)
         )
+
+    def kernel(self, mats: Matrices) -> None:
+        """No compiled steps: the receding horizon calls :meth:`solve` step by step."""
+        return None
+
+    def set_up(self) -> None:
+        """Nothing to reset: a failed OSQP solve leaves the accepted start as it was."""
 
 
 def make_backend(name: str, H: FloatArray, M: FloatArray, u_max: float, eps: float) -> QpBackend:

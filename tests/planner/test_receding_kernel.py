@@ -1,0 +1,184 @@
+"""The compiled receding steps and DAQP's C API against their Python forms, to the last bit:
+the workspace against ``daqp.Model``, NumPy's BLAS as the kernel calls it against
+``ndarray.dot``, and whole receding horizons and planning cycles with and without the kernel."""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import replace
+
+import daqp
+import numpy as np
+import pytest
+
+from planner.config import EgoGeometry, MpcConfig, ProposedConfig
+from planner.daqp_workspace import DaqpWorkspace
+from planner.mpc import condense, receding_horizon
+from planner.proposed import ProposedPlanner
+from planner.qp import DaqpBackend
+from planner.receding_kernel import DGEMV_SYMBOL, dgemv_matches_numpy, numpy_dgemv
+from planner.records import Corridor
+from testbench.bench_planner import scenario1_situations
+
+MPC = condense(MpcConfig(), EgoGeometry(), 5.0)
+N = MPC.config.horizon
+ROWS = MPC.M.shape[0]
+
+
+class _ModelSolves:
+    """The same solves through DAQP's Python module, as the back end made them before it
+    called the C API: set up with unbounded rows, ``update`` f, bounds and sense, ``solve``,
+    a new model after a failure."""
+
+    def __init__(self, u_max: float) -> None:
+        self.upper = np.concatenate([np.full(N, u_max), np.full(ROWS, np.inf)])
+        self.lower = -self.upper
+        self.sense = np.zeros(N + ROWS, dtype=np.intc)
+        self.model = self._set_up()
+
+    def _set_up(self) -> daqp.Model:
+        self.upper[N:], self.lower[N:] = np.inf, -np.inf
+        self.sense[:] = 0
+        model = daqp.Model()
+        model.setup(MPC.H, np.zeros(N), MPC.M, self.upper, self.lower, self.sense)
+        return model
+
+    def solve(self, f, lower, upper) -> tuple[np.ndarray, int, int]:
+        self.upper[N:], self.lower[N:] = upper, lower
+        self.model.update(None, f, None, self.upper, self.lower, self.sense)
+        x, _, flag, info = self.model.solve()
+        if flag != 1:
+            self.model = self._set_up()
+        return x, flag, info["iterations"]
+
+
+def _problems(count: int):
+    """Row bounds around the rows of a random admissible input (so that they can be met),
+    every fifth impossible (|M U| >= 1e3)."""
+    rng = np.random.default_rng(7)
+    for i in range(count):
+        f = rng.normal(scale=10.0, size=N)
+        if i % 5 == 4:
+            yield f, np.full(ROWS, 1e3), np.full(ROWS, 2e3)
+        else:
+            centre = MPC.M @ rng.uniform(-0.04, 0.04, size=N)
+            width = rng.uniform(0.01, 1.0, size=ROWS)
+            yield f, centre - width, centre + width
+
+
+def test_the_workspace_solves_as_daqps_python_module():
+    reference = _ModelSolves(0.05)
+    upper = np.concatenate([np.full(N, 0.05), np.full(ROWS, np.inf)])
+    workspace = DaqpWorkspace(MPC.H, MPC.M, upper, -upper)
+    assert workspace.set_up() >= 0
+    flags = []
+    for f, lower, row_upper in _problems(60):
+        want_x, want_flag, want_iterations = reference.solve(f, lower, row_upper)
+        workspace.f[:] = f
+        workspace.upper[N:], workspace.lower[N:] = row_upper, lower
+        flag, iterations = workspace.solve()
+        assert (flag, iterations) == (want_flag, want_iterations)
+        assert np.array_equal(workspace.x, want_x)
+        if flag != 1:
+            workspace.upper[N:], workspace.lower[N:] = np.inf, -np.inf
+            assert workspace.set_up() >= 0
+        flags.append(flag)
+    assert flags.count(1) == 48 and len(set(flags)) > 1  # optimal ones and failures
+
+
+def test_numpys_dgemv_is_found_and_gives_dots_bits():
+    """The wheels' OpenBLAS is found, so the kernel is in use here; and the products it
+    makes are NumPy's, while the plain sum of products (what C without the BLAS would
+    compute) is not."""
+    shapes = ((3, 3), (N, 3), (ROWS, 3))
+    address = numpy_dgemv(shapes)
+    assert address is not None, f"no {DGEMV_SYMBOL} found"
+    assert dgemv_matches_numpy(address, shapes, cases=500)
+    rng = np.random.default_rng(3)
+    a, x = rng.normal(size=(ROWS, 3)), rng.normal(size=3)
+    plain = np.array([(r[0] * x[0] + r[1] * x[1]) + r[2] * x[2] for r in a.tolist()])
+    assert not np.array_equal(plain, a.dot(x))
+    y = np.empty(ROWS)
+    dgemv = ctypes.CFUNCTYPE(None, ctypes.c_int, ctypes.c_int, *(ctypes.c_int64,) * 2,
+                             ctypes.c_double, ctypes.c_void_p, ctypes.c_int64, ctypes.c_void_p,
+                             ctypes.c_int64, ctypes.c_double, ctypes.c_void_p,
+                             ctypes.c_int64)(address)
+    dgemv(101, 111, ROWS, 3, 1.0, a.ctypes.data, 3, x.ctypes.data, 1, 0.0, y.ctypes.data, 1)
+    assert np.array_equal(y, a.dot(x))
+
+
+class _PythonSteps(DaqpBackend):
+    """The DAQP back end without the compiled steps."""
+
+    def kernel(self, mats):
+        return None
+
+
+def _corridor(rng: np.random.Generator, ds: float, size: int = 2 * N + 1) -> Corridor:
+    centre = np.cumsum(rng.normal(scale=0.2, size=size))
+    half = rng.uniform(0.8, 2.5, size=size)
+    return Corridor(s=ds * np.arange(size), l_min=centre - half, l_max=centre + half)
+
+
+def _both(corridor: Corridor, x0, **kwargs):
+    fast, slow = DaqpBackend(MPC.H, MPC.M, 0.05), _PythonSteps(MPC.H, MPC.M, 0.05)
+    assert fast.kernel((MPC.A, MPC.B, MPC.Fx, MPC.Mx)) is not None
+    return (receding_horizon(MPC, fast, np.asarray(x0, float), corridor, **kwargs),
+            receding_horizon(MPC, slow, np.asarray(x0, float), corridor, **kwargs))
+
+
+def _same(a, b) -> bool:
+    if (a.solves, a.iterations, a.path is None) != (b.solves, b.iterations, b.path is None):
+        return False
+    return a.path is None or all(np.array_equal(getattr(a.path, k), getattr(b.path, k))
+                                 for k in ("s", "l", "dl", "ddl", "dddl"))
+
+
+def test_random_horizons_are_the_same_with_and_without_the_kernel():
+    rng = np.random.default_rng(11)
+    failed = 0
+    for _ in range(40):
+        corridor = _corridor(rng, 5.0)
+        x0 = [rng.normal(scale=0.5), rng.normal(scale=0.02), rng.normal(scale=1e-3)]
+        fast, slow = _both(corridor, x0)
+        assert _same(fast, slow)
+        failed += fast.path is None
+    assert failed < 40
+
+
+@pytest.mark.parametrize("case", ["start outside", "crossed later", "band dropped",
+                                  "band held"])
+def test_the_steps_left_to_python_are_the_same(case):
+    """The start state outside its first rows (widened in Python, then the kernel), bounds
+    that cross mid-horizon (the kernel stops, Python reports the failure), a band no input
+    can meet (the kernel's failed solve, then Python's retry without the band and the
+    kernel again), and a band that holds."""
+    size = 2 * N + 1
+    corridor = Corridor(s=5.0 * np.arange(size), l_min=np.full(size, -1.0),
+                        l_max=np.full(size, 1.0), l_ref=np.full(size, 0.5))
+    x0, kwargs = np.zeros(3), {}
+    if case == "start outside":
+        x0 = np.array([1.4, 0.0, 0.0])
+    elif case == "crossed later":
+        l_min = corridor.l_min.copy()
+        l_min[-1] = 2.0  # crosses the front row of the last solve only
+        corridor = replace(corridor, l_min=l_min)
+    else:
+        kwargs = {"band": np.full(4, -3.0 if case == "band dropped" else 0.0),
+                  "band_width": 0.1}
+    fast, slow = _both(corridor, x0, **kwargs)
+    assert _same(fast, slow)
+    assert (fast.path is None) == (case == "crossed later")
+    if case == "crossed later":
+        assert fast.solves == N and fast.iterations > 0  # 19 solves made, the last not
+
+
+def test_planning_cycles_are_the_same_with_and_without_the_kernel(monkeypatch):
+    situations = scenario1_situations(40)
+    fast = [ProposedPlanner().plan(s) for s in situations]
+    monkeypatch.setattr(DaqpBackend, "kernel", _PythonSteps.kernel)
+    slow = [ProposedPlanner(replace(ProposedConfig())).plan(s) for s in situations]
+    for a, b in zip(fast, slow, strict=True):
+        assert a.status == b.status
+        assert all(np.array_equal(getattr(a.path, k), getattr(b.path, k))
+                   for k in ("s", "l", "dl", "ddl", "dddl"))
