@@ -49,7 +49,9 @@ def kernel_dir() -> Path:
 
 
 def _sources() -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(SOURCE_DIR.glob("*.c"))}
+    """The C sources and the headers they share."""
+    return {p.name: p.read_bytes() for p in sorted([*SOURCE_DIR.glob("*.c"),
+                                                   *SOURCE_DIR.glob("*.h")])}
 
 
 def library_path(sources: dict[str, bytes]) -> Path:
@@ -70,7 +72,8 @@ def build(sources: dict[str, bytes], target: Path) -> Path:
         files = []
         for name, text in sources.items():
             (tmp / name).write_bytes(text)
-            files.append(str(tmp / name))
+            if name.endswith(".c"):
+                files.append(str(tmp / name))
         built = tmp / target.name
         command = [shutil.which("gcc") or "gcc", *CFLAGS, *files, "-o", str(built), "-lm"]
         try:
@@ -89,11 +92,23 @@ def build(sources: dict[str, bytes], target: Path) -> Path:
 
 def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     """Argument types of every kernel (arrays are passed as addresses)."""
-    i64, ptr = ctypes.c_int64, ctypes.c_void_p
+    i64, ptr, dbl = ctypes.c_int64, ctypes.c_void_p, ctypes.c_double
     lib.layered_search.argtypes = (i64, i64, i64, ptr, ptr, i64, ptr, ptr, ptr)
     lib.layered_search.restype = ctypes.c_int
     lib.receding_steps.argtypes = (ptr, i64, ptr, ptr, ptr, ptr, ptr, ptr, ptr)
     lib.receding_steps.restype = i64
+    lib.lane_span.argtypes = (i64, ptr, i64, ptr, ptr, ptr, dbl, dbl, i64, ptr, ptr)
+    lib.lane_span.restype = None
+    lib.rate_limited.argtypes = (i64, ptr, ptr, ptr, dbl, dbl, ptr, ptr)
+    lib.rate_limited.restype = None
+    lib.cut_by_obstacles.argtypes = (i64, ptr, ptr, dbl, i64, ptr, ptr, ptr, dbl, dbl, dbl, dbl,
+                                     dbl, dbl, ptr, dbl, dbl, dbl, ptr, ptr, ptr, ptr, ptr)
+    lib.cut_by_obstacles.restype = None
+    lib.grid_boxes.argtypes = (i64, ptr, dbl, i64, ptr, ptr, ptr, dbl, dbl, dbl, dbl, dbl, dbl,
+                               ptr, ptr, ptr)
+    lib.grid_boxes.restype = None
+    lib.grid_occupied.argtypes = (i64, i64, ptr, dbl, i64, ptr, ptr, ptr)
+    lib.grid_occupied.restype = None
     return lib
 
 

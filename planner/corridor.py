@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner import compiled
 from planner.config import SafetyConfig
 from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
@@ -55,6 +56,7 @@ from planner.records import (
     CorridorShape,
     EgoFrenetState,
     FloatArray,
+    IntArray,
     LaneLayout,
     RoughPath,
 )
@@ -87,14 +89,42 @@ def lane_corridor(
     it (with the paper's corridor, ``window`` = 0, every bench situation failed so)."""
     centers = np.asarray(lanes.lane_centers, dtype=float)
     lane = lane_index(sample_l, lanes)
-    ahead = sample_s[None, :] - stations[:, None]
-    near = (ahead >= -reach) & (ahead <= max(window, reach))
     own = lane_index(np.interp(stations, sample_s, sample_l), lanes)
-    lo_lane = np.minimum(np.where(near, lane[None, :], len(centers)).min(axis=1), own)
-    hi_lane = np.maximum(np.where(near, lane[None, :], -1).max(axis=1), own)
+    lo_lane, hi_lane = lane_span(stations, sample_s, lane, own, reach, max(window, reach),
+                                 len(centers))
     half = 0.5 * lanes.lane_width
     return (np.maximum(centers[lo_lane] - half, lanes.l_right),
             np.minimum(centers[hi_lane] + half, lanes.l_left))
+
+
+def lane_span_numpy(
+    stations: FloatArray, sample_s: FloatArray, lane: IntArray, own: IntArray, reach: float,
+    far: float, count: int,
+) -> tuple[IntArray, IntArray]:
+    """The smallest and largest ``lane`` of the samples ``-reach .. far`` metres from each
+    station (``count`` / -1 where there is none), joined with the station's ``own`` lane."""
+    ahead = sample_s[None, :] - stations[:, None]
+    near = (ahead >= -reach) & (ahead <= far)
+    return (np.minimum(np.where(near, lane[None, :], count).min(axis=1), own),
+            np.maximum(np.where(near, lane[None, :], -1).max(axis=1), own))
+
+
+def lane_span(
+    stations: FloatArray, sample_s: FloatArray, lane: IntArray, own: IntArray, reach: float,
+    far: float, count: int,
+) -> tuple[IntArray, IntArray]:
+    """:func:`lane_span_numpy`, compiled where the kernels are built (:mod:`planner.compiled`;
+    the same lanes)."""
+    lib = compiled.library()
+    if lib is None or sample_s.size == 0:
+        return lane_span_numpy(stations, sample_s, lane, own, reach, far, count)
+    stations, sample_s = (np.ascontiguousarray(a, dtype=float) for a in (stations, sample_s))
+    lane, own = (np.ascontiguousarray(a, dtype=np.int64) for a in (lane, own))
+    lo, hi = np.empty(stations.size, dtype=np.int64), np.empty(stations.size, dtype=np.int64)
+    lib.lane_span(stations.size, stations.ctypes.data, sample_s.size, sample_s.ctypes.data,
+                  lane.ctypes.data, own.ctypes.data, reach, far, count, lo.ctypes.data,
+                  hi.ctypes.data)
+    return lo, hi
 
 
 def rate_limited_bounds(
@@ -121,8 +151,16 @@ def rate_limited_bounds(
         lo_from[0], hi_from[0] = start
         return (np.minimum.accumulate(lo_from) + reach,
                 np.maximum.accumulate(hi_from) - reach)
-    # both ways limited: a scalar recurrence over a few dozen stations on plain floats
+    # both ways limited: a scalar recurrence over a few dozen stations, compiled where the
+    # kernels are built (the same operations), else on plain floats
     low, high = float(start[0]), float(start[1])
+    lib = compiled.library()
+    if lib is not None:
+        l_min, l_max = (np.ascontiguousarray(a, dtype=float) for a in (l_min, l_max))
+        out = np.empty((2, stations.size))
+        lib.rate_limited(stations.size, reach.ctypes.data, l_min.ctypes.data,
+                         l_max.ctypes.data, low, high, out[0].ctypes.data, out[1].ctypes.data)
+        return out[0], out[1]
     lo, hi = [low], [high]
     for step, v, w in zip(np.diff(reach).tolist(), l_min[1:].tolist(), l_max[1:].tolist(),
                           strict=True):
@@ -203,7 +241,7 @@ def build_corridor(
     else:
         slope = 0.0
     if prediction.tracks:
-        l_min, l_max, ref_min, ref_max = _cut_by_obstacles(
+        l_min, l_max, ref_min, ref_max = cut_by_obstacles(
             stations, rough, ego, prediction, lanes, safety, (l_min, l_max),
             anticipated_bounds(stations, ref_min, ref_max, slope), slope, seen, release,
         )
@@ -239,7 +277,45 @@ def shaping_starts(
     return (prev[0], prev[1]), (min(prev[2], footprint[0]), max(prev[3], footprint[1]))
 
 
-def _cut_by_obstacles(
+def cut_by_obstacles(
+    stations: FloatArray,
+    rough: RoughPath,
+    ego: EgoFrenetState,
+    prediction: Prediction,
+    lanes: LaneLayout,
+    safety: SafetyConfig,
+    bounds: tuple[FloatArray, FloatArray],
+    reference: tuple[FloatArray, FloatArray],
+    slope: float,
+    seen: BoolArray | None,
+    release: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`cut_by_obstacles_numpy`, compiled where the kernels are built
+    (:mod:`planner.compiled`; the same bounds to the last bit)."""
+    lib = compiled.library()
+    if lib is None or stations.size < 2:
+        return cut_by_obstacles_numpy(stations, rough, ego, prediction, lanes, safety, bounds,
+                                      reference, slope, seen, release)
+    stations = np.ascontiguousarray(stations, dtype=float)
+    path_l = np.ascontiguousarray(np.interp(stations, rough.s, rough.l))
+    out = np.array((*bounds, *reference), dtype=float)  # lo, hi, ref_lo, ref_hi: copies
+    rows = np.ascontiguousarray(prediction.rows, dtype=float)
+    goal, lateral = (np.ascontiguousarray(a, dtype=float)
+                     for a in (prediction.goal_l, prediction.lateral_speed))
+    flags = None if seen is None else np.ascontiguousarray(seen, dtype=np.uint8)
+    scratch = np.empty(6 * stations.size)
+    lib.cut_by_obstacles(
+        stations.size, stations.ctypes.data, path_l.ctypes.data,
+        float(stations[1] - stations[0]), rows.shape[0], rows.ctypes.data, goal.ctypes.data,
+        lateral.ctypes.data, ego.s, arrival_speed(ego), safety.longitudinal_margin(ego.speed),
+        safety.lateral_margin, lanes.l_right, lanes.l_left,
+        None if flags is None else flags.ctypes.data, slope, release, _MIN_CLOSING,
+        out[0].ctypes.data, out[1].ctypes.data, out[2].ctypes.data, out[3].ctypes.data,
+        scratch.ctypes.data)
+    return out[0], out[1], out[2], out[3]
+
+
+def cut_by_obstacles_numpy(
     stations: FloatArray,
     rough: RoughPath,
     ego: EgoFrenetState,

@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from planner.config import EgoGeometry, GridConfig, SafetyConfig
-from planner.obstacles import Prediction, arrival_speed, boxes_along_path
-from planner.occupancy import occupancy, station_overlap
+from planner.obstacles import Prediction, arrival_speed
+from planner.occupancy import GridBoxes
 from planner.records import (
     EgoFrenetState,
     FloatArray,
@@ -119,15 +119,12 @@ def build_grid(
     ds = max(min(ds, covering_step(prediction.tracks, ego, inflate_s)), grid.ds_min)
     s = grid_stations(ego.s if s0 is None else s0, ds, length)
     inflate_l = 0.5 * geometry.width + safety.lateral_margin
-    boxes = boxes_along_path(prediction, s, ego, inflate_s=inflate_s, inflate_l=inflate_l)
-    on_road = (boxes.l_max > lanes.l_right) & (boxes.l_min < lanes.l_left)
+    boxes = GridBoxes(s, ds, prediction, ego, (inflate_s, inflate_l), lanes)
     in_reference_lane = abs(ego.l - lanes.reference_l) < 0.5 * lanes.lane_width
-    rows = station_overlap(s, ds, boxes)
-    seen = (rows & on_road).any(axis=1)
-    if in_reference_lane and not seen.any():
+    if in_reference_lane and not boxes.seen.any():
         l0 = np.array([lanes.reference_l])
         return Grid(s=s, l=l0, ds=ds, dl=0.0, occupied=np.zeros((s.size, 1), dtype=bool),
-                    mode="cruise", seen=seen)
+                    mode="cruise", seen=boxes.seen)
     l = lateral_cells(lanes, grid.dl, geometry.width)
-    return Grid(s=s, l=l, ds=ds, dl=grid.dl, occupied=occupancy(s, l, ds, grid.dl, boxes, rows),
-                mode="fine", seen=seen)
+    return Grid(s=s, l=l, ds=ds, dl=grid.dl, occupied=boxes.occupancy(l, grid.dl),
+                mode="fine", seen=boxes.seen)

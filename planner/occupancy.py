@@ -1,11 +1,13 @@
-"""Occupancy of the grid cells (paper eq. 4), vectorised over obstacles, stations and cells."""
+"""Occupancy of the grid cells (paper eq. 4), vectorised over obstacles, stations and cells;
+compiled where the kernels are built (:class:`GridBoxes`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from planner.obstacles import BoxAlongPath
-from planner.records import BoolArray, FloatArray
+from planner import compiled
+from planner.obstacles import BoxAlongPath, Prediction, arrival_speed, boxes_along_path
+from planner.records import BoolArray, EgoFrenetState, FloatArray, LaneLayout
 
 
 def station_overlap(s: FloatArray, ds: float, boxes: BoxAlongPath) -> BoolArray:
@@ -39,3 +41,48 @@ def occupancy(
     cols = (l + half > lo) & (l - half < hi)
     np.any(rows[met, :, None] & cols, axis=0, out=occupied)
     return occupied
+
+
+class GridBoxes:
+    """The targets' boxes at the grid stations ``s`` (eqs. 2-3, inflated by ``inflate_s`` /
+    ``inflate_l``), the targets :attr:`seen` (some box overlapping a station's cell is on the
+    road) and, for given lateral cells, the occupancy (:meth:`occupancy`, eq. 4).
+
+    Compiled where the kernels are built (``planner/csrc/grid.c``), else with
+    :func:`boxes_along_path`, :func:`station_overlap` and :func:`occupancy`: the same boxes,
+    flags and cells to the last bit.
+    """
+
+    def __init__(self, s: FloatArray, ds: float, prediction: Prediction, ego: EgoFrenetState,
+                 inflate: tuple[float, float], lanes: LaneLayout) -> None:
+        self._s, self._ds = s, ds
+        self._lib = compiled.library()
+        if self._lib is None:
+            self._boxes = boxes_along_path(prediction, s, ego, *inflate)
+            on_road = (self._boxes.l_max > lanes.l_right) & (self._boxes.l_min < lanes.l_left)
+            self._rows = station_overlap(s, ds, self._boxes)
+            self.seen: BoolArray = (self._rows & on_road).any(axis=1)
+            return
+        s = self._s = np.ascontiguousarray(s, dtype=float)
+        rows = np.ascontiguousarray(prediction.rows, dtype=float)
+        goal, lateral = (np.ascontiguousarray(a, dtype=float)
+                         for a in (prediction.goal_l, prediction.lateral_speed))
+        t = rows.shape[0]
+        self._scratch = np.empty((4, t, s.size))
+        self._rows = np.empty((t, s.size), dtype=bool)
+        self.seen = np.empty(t, dtype=bool)
+        self._lib.grid_boxes(s.size, s.ctypes.data, ds, t, rows.ctypes.data, goal.ctypes.data,
+                             lateral.ctypes.data, ego.s, arrival_speed(ego), *inflate,
+                             lanes.l_right, lanes.l_left, self._scratch.ctypes.data,
+                             self._rows.ctypes.data, self.seen.ctypes.data)
+
+    def occupancy(self, l: FloatArray, dl: float) -> BoolArray:
+        """Eq. 4 for the cells of centres ``l`` and width ``dl`` (:func:`occupancy`)."""
+        if self._lib is None:
+            return occupancy(self._s, l, self._ds, dl, self._boxes, self._rows)
+        l = np.ascontiguousarray(l, dtype=float)
+        occupied = np.zeros((self._s.size, l.size), dtype=bool)
+        self._lib.grid_occupied(self._s.size, l.size, l.ctypes.data, dl, self._rows.shape[0],
+                                self._scratch.ctypes.data, self._rows.ctypes.data,
+                                occupied.ctypes.data)
+        return occupied
