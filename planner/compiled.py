@@ -31,6 +31,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 SOURCE_DIR = Path(__file__).parent / "csrc"
 CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
           "-Wall", "-Wextra", "-Werror")
@@ -88,6 +90,17 @@ def build(sources: dict[str, bytes], target: Path) -> Path:
         shutil.copyfile(built, staged)
         os.replace(staged, target)
     return target
+
+
+def address(array: np.ndarray) -> int:
+    """The address of a C-contiguous array's data, for a kernel's pointer argument: through
+    the buffer protocol (about a third of the cost of ``ndarray.ctypes.data``, which counts
+    at some 40 arguments a planning cycle), or ``ctypes.data`` for an array that exposes no
+    writable buffer (read-only or empty)."""
+    try:
+        return ctypes.addressof(ctypes.c_char.from_buffer(array))
+    except (TypeError, ValueError, BufferError):
+        return array.ctypes.data
 
 
 def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:

@@ -47,6 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner import compiled
+from planner.compiled import address
 from planner.config import SafetyConfig
 from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
@@ -121,9 +122,9 @@ def lane_span(
     stations, sample_s = (np.ascontiguousarray(a, dtype=float) for a in (stations, sample_s))
     lane, own = (np.ascontiguousarray(a, dtype=np.int64) for a in (lane, own))
     lo, hi = np.empty(stations.size, dtype=np.int64), np.empty(stations.size, dtype=np.int64)
-    lib.lane_span(stations.size, stations.ctypes.data, sample_s.size, sample_s.ctypes.data,
-                  lane.ctypes.data, own.ctypes.data, reach, far, count, lo.ctypes.data,
-                  hi.ctypes.data)
+    lib.lane_span(stations.size, address(stations), sample_s.size, address(sample_s),
+                  address(lane), address(own), reach, far, count, address(lo),
+                  address(hi))
     return lo, hi
 
 
@@ -158,8 +159,8 @@ def rate_limited_bounds(
     if lib is not None:
         l_min, l_max = (np.ascontiguousarray(a, dtype=float) for a in (l_min, l_max))
         out = np.empty((2, stations.size))
-        lib.rate_limited(stations.size, reach.ctypes.data, l_min.ctypes.data,
-                         l_max.ctypes.data, low, high, out[0].ctypes.data, out[1].ctypes.data)
+        lib.rate_limited(stations.size, address(reach), address(l_min),
+                         address(l_max), low, high, address(out[0]), address(out[1]))
         return out[0], out[1]
     lo, hi = [low], [high]
     for step, v, w in zip(np.diff(reach).tolist(), l_min[1:].tolist(), l_max[1:].tolist(),
@@ -305,13 +306,13 @@ def cut_by_obstacles(
     flags = None if seen is None else np.ascontiguousarray(seen, dtype=np.uint8)
     scratch = np.empty(6 * stations.size)
     lib.cut_by_obstacles(
-        stations.size, stations.ctypes.data, path_l.ctypes.data,
-        float(stations[1] - stations[0]), rows.shape[0], rows.ctypes.data, goal.ctypes.data,
-        lateral.ctypes.data, ego.s, arrival_speed(ego), safety.longitudinal_margin(ego.speed),
+        stations.size, address(stations), address(path_l),
+        float(stations[1] - stations[0]), rows.shape[0], address(rows), address(goal),
+        address(lateral), ego.s, arrival_speed(ego), safety.longitudinal_margin(ego.speed),
         safety.lateral_margin, lanes.l_right, lanes.l_left,
-        None if flags is None else flags.ctypes.data, slope, release, _MIN_CLOSING,
-        out[0].ctypes.data, out[1].ctypes.data, out[2].ctypes.data, out[3].ctypes.data,
-        scratch.ctypes.data)
+        None if flags is None else address(flags), slope, release, _MIN_CLOSING,
+        address(out[0]), address(out[1]), address(out[2]), address(out[3]),
+        address(scratch))
     return out[0], out[1], out[2], out[3]
 
 

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner import compiled
+from planner.compiled import address
 from planner.config import CostConfig
 from planner.records import BoolArray, FloatArray, PlannerInputError
 
@@ -150,8 +151,8 @@ def search_layered(
     dist = np.empty((n_s, n_l))
     parent = np.empty((n_s, n_l), dtype=np.int64)
     cells = np.empty(n_s, dtype=np.int64)
-    found = lib.layered_search(n_s, n_l, max_cells, blocked.ctypes.data, entry.ctypes.data,
-                               start, dist.ctypes.data, parent.ctypes.data, cells.ctypes.data)
+    found = lib.layered_search(n_s, n_l, max_cells, address(blocked), address(entry),
+                               start, address(dist), address(parent), address(cells))
     return SearchResult(dist=dist, parent=parent, cells=cells if found else None)
 
 

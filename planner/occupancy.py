@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner import compiled
+from planner.compiled import address
 from planner.obstacles import BoxAlongPath, Prediction, arrival_speed, boxes_along_path
 from planner.records import BoolArray, EgoFrenetState, FloatArray, LaneLayout
 
@@ -71,10 +72,10 @@ class GridBoxes:
         self._scratch = np.empty((4, t, s.size))
         self._rows = np.empty((t, s.size), dtype=bool)
         self.seen = np.empty(t, dtype=bool)
-        self._lib.grid_boxes(s.size, s.ctypes.data, ds, t, rows.ctypes.data, goal.ctypes.data,
-                             lateral.ctypes.data, ego.s, arrival_speed(ego), *inflate,
-                             lanes.l_right, lanes.l_left, self._scratch.ctypes.data,
-                             self._rows.ctypes.data, self.seen.ctypes.data)
+        self._lib.grid_boxes(s.size, address(s), ds, t, address(rows), address(goal),
+                             address(lateral), ego.s, arrival_speed(ego), *inflate,
+                             lanes.l_right, lanes.l_left, address(self._scratch),
+                             address(self._rows), address(self.seen))
 
     def occupancy(self, l: FloatArray, dl: float) -> BoolArray:
         """Eq. 4 for the cells of centres ``l`` and width ``dl`` (:func:`occupancy`)."""
@@ -82,7 +83,7 @@ class GridBoxes:
             return occupancy(self._s, l, self._ds, dl, self._boxes, self._rows)
         l = np.ascontiguousarray(l, dtype=float)
         occupied = np.zeros((self._s.size, l.size), dtype=bool)
-        self._lib.grid_occupied(self._s.size, l.size, l.ctypes.data, dl, self._rows.shape[0],
-                                self._scratch.ctypes.data, self._rows.ctypes.data,
-                                occupied.ctypes.data)
+        self._lib.grid_occupied(self._s.size, l.size, address(l), dl, self._rows.shape[0],
+                                address(self._scratch), address(self._rows),
+                                address(occupied))
         return occupied

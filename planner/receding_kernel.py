@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from planner import compiled
+from planner.compiled import address
 from planner.daqp_workspace import LIBRARY, DaqpWorkspace
 from planner.records import FloatArray
 
@@ -143,7 +144,7 @@ class RecedingKernel:
         arrays = (states, inputs, lower, upper, f_ref)
         if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrays):
             raise ValueError("the receding kernel needs C-contiguous float64 arrays")
-        stop = self._steps(self._ref, first, *(a.ctypes.data for a in arrays),
+        stop = self._steps(self._ref, first, *map(address, arrays),
                            self._out_iterations, self._out_why)
         return Steps(stop, int(self._out[0]), int(self._out[1]))
 

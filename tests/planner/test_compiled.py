@@ -28,3 +28,13 @@ def test_a_build_lands_whole_where_asked(tmp_path):
     compiled.build({"k.c": b"int answer(void) { return 42; }\n"}, target)
     assert ctypes.CDLL(str(target)).answer() == 42
     assert [p.name for p in target.parent.iterdir()] == ["k.so"]  # no staged file left
+
+
+def test_address_is_the_data_address_of_any_contiguous_array():
+    import numpy as np
+
+    base = np.arange(12.0)
+    read_only = base.copy()
+    read_only.flags.writeable = False
+    for array in (base, base[3:], base.astype(np.int64), base > 4, read_only, np.empty(0)):
+        assert compiled.address(array) == array.ctypes.data
