@@ -4,12 +4,22 @@ and loaded with :mod:`ctypes`.
 Why C and not Numba (which the Python vehicle uses): every run imports the planner, and
 ``testbench run`` must start within 0.5 s; Numba's import alone takes about 0.4 s and its
 cached compilation another few tenths, while loading this library takes about a millisecond
-(built once per source version, about 0.3 s). Each kernel is the compiled form of a NumPy
+(built once per source version, about 0.5 s). Each kernel is the compiled form of a NumPy
 function kept beside it (its docstring names it), doing the same floating-point operations in
 the same order: the flags below leave out fast-math and floating-point contraction (no fused
-multiply-add), so both give the same bits, which the tests check. Where the library cannot be
-built (no gcc, not Linux), :func:`library` warns once and returns None, and the callers use
-the NumPy form: same results, slower.
+multiply-add), so both give the same bits, which the tests check. The kernels:
+
+* ``layered_search.c``: the rough path's search (:func:`planner.dijkstra.search_layered`);
+* ``grid.c``: the grid's boxes and occupancy (:class:`planner.occupancy.GridBoxes`);
+* ``corridor.c``: the corridor's lane span, rate limit and obstacle cuts
+  (:mod:`planner.corridor`); ``boxes.h`` holds what the two share;
+* ``receding.c``: the receding horizon's regular steps (:mod:`planner.receding_kernel`),
+  which calls two libraries the process has loaded, through pointers it is given: NumPy's
+  own BLAS for the matrix-vector products (the bits of ``ndarray.dot``, which uses fused
+  multiply-adds) and DAQP's C API (:mod:`planner.daqp_workspace`).
+
+Where the library cannot be built (no gcc, not Linux), :func:`library` warns once and returns
+None, and the callers use the NumPy form: same results, slower.
 
 The library goes to ``$TESTBENCH_KERNEL_DIR`` if set, else the user cache folder
 (``$XDG_CACHE_HOME`` or ``~/.cache``, then ``frenet-mpc-testbench/kernels``); its name holds a
