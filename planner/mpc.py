@@ -305,10 +305,12 @@ def horizon_bounds(
     lower[:, 4 * n : 5 * n] = ddl_bounds[0][rows.station]
     upper[:, 4 * n : 5 * n] = ddl_bounds[1][rows.station]
     if band is not None:
+        # solve k's step j reaches station k + j + 1, which the band holds while k + j < m
         m = min(band.size, n)
-        for k in range(m):  # solve k reaches stations k + 1 .. m with its steps 0 .. m - k - 1
-            lower[k, 5 * n : 5 * n + m - k] = band[k:m] - band_width
-            upper[k, 5 * n : 5 * n + m - k] = band[k:m] + band_width
+        held = rows.station - 1
+        inside = held < m
+        lower[:, 5 * n :][inside] = (band[:m] - band_width)[held[inside]]
+        upper[:, 5 * n :][inside] = (band[:m] + band_width)[held[inside]]
     centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
     return HorizonBounds(lower=lower, upper=upper, l_ref=centre[rows.station])
 

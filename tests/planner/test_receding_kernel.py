@@ -13,7 +13,7 @@ import pytest
 
 from planner.config import EgoGeometry, MpcConfig, ProposedConfig
 from planner.daqp_workspace import DaqpWorkspace
-from planner.mpc import condense, receding_horizon
+from planner.mpc import condense, horizon_bounds, receding_horizon
 from planner.proposed import ProposedPlanner
 from planner.qp import DaqpBackend
 from planner.receding_kernel import DGEMV_SYMBOL, dgemv_matches_numpy, numpy_dgemv
@@ -182,3 +182,21 @@ def test_planning_cycles_are_the_same_with_and_without_the_kernel(monkeypatch):
         assert a.status == b.status
         assert all(np.array_equal(getattr(a.path, k), getattr(b.path, k))
                    for k in ("s", "l", "dl", "ddl", "dddl"))
+
+
+@pytest.mark.parametrize("m", [0, 1, 7, N, N + 3])
+def test_the_band_rows_are_the_band_per_solve(m):
+    """Solve k's band rows (the last N) hold band[k:m] -+ the width on its first m - k steps
+    and nothing after, as the per-solve slices of the band write them."""
+    rng = np.random.default_rng(m)
+    corridor = _corridor(rng, 5.0)
+    band = rng.normal(size=m)
+    size = corridor.s.size
+    bounds = horizon_bounds(MPC, corridor, (np.full(size, -1.0), np.full(size, 1.0)),
+                            band, 0.3)
+    lower, upper = np.full((N, N), -np.inf), np.full((N, N), np.inf)
+    for k in range(min(m, N)):
+        lower[k, : min(m, N) - k] = band[k:min(m, N)] - 0.3
+        upper[k, : min(m, N) - k] = band[k:min(m, N)] + 0.3
+    assert np.array_equal(bounds.lower[:, 5 * N :], lower)
+    assert np.array_equal(bounds.upper[:, 5 * N :], upper)
