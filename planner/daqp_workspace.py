@@ -15,18 +15,25 @@ here: a zeroed block larger than DAQP's ``DAQPWorkspace`` (328 bytes in 0.11.0),
 it do. Calls are the ones ``daqp.Model`` makes (update mask f | bounds | sense), so a solve
 gives the same minimiser, exit flag and iteration count to the last bit; the tests hold the
 two side by side.
+
+Where the C API cannot be reached (another daqp version, whose structures may differ, or a
+platform whose extension modules export no C symbols), :func:`make_workspace` warns once
+and returns a :class:`ModelWorkspace`, the same solves through ``daqp.Model``: same results,
+slower, and no compiled receding steps.
 """
 
 from __future__ import annotations
 
 import ctypes
+import functools
 import importlib.metadata
+import warnings
 import weakref
 
 import daqp
 import numpy as np
 
-from planner.records import FloatArray, PlannerInputError
+from planner.records import FloatArray
 
 DAQP_VERSION = "0.11.0"
 WORKSPACE_BYTES = 4096  # > sizeof(DAQPWorkspace) of DAQP_VERSION (328 bytes)
@@ -52,32 +59,34 @@ class Result(ctypes.Structure):
                 ("setup_time", _double))
 
 
-def _library() -> ctypes.CDLL:
+def _library() -> tuple[ctypes.CDLL | None, str]:
+    """DAQP's C API in its extension module, declared; or None and why not."""
     installed = importlib.metadata.version("daqp")
     if installed != DAQP_VERSION:
-        raise PlannerInputError(
-            f"daqp {installed} is installed; the planner calls DAQP's C API with the "
-            f"structures of daqp {DAQP_VERSION} (pyproject.toml pins it): install "
-            f"daqp=={DAQP_VERSION}")
-    lib = ctypes.CDLL(daqp.__file__)
-    lib.setup_daqp.argtypes = (ctypes.POINTER(Problem), _ptr, ctypes.POINTER(_double))
-    lib.setup_daqp.restype = _int
-    lib.daqp_update_ldp.argtypes = (_int, _ptr, ctypes.POINTER(Problem))
-    lib.daqp_update_ldp.restype = _int
-    lib.daqp_solve.argtypes = (ctypes.POINTER(Result), _ptr)
-    lib.daqp_solve.restype = None
-    for name in ("free_daqp_workspace", "free_daqp_ldp"):
-        getattr(lib, name).argtypes = (_ptr,)
-        getattr(lib, name).restype = None
-    return lib
+        return None, (f"daqp {installed} is installed; its C structures are declared here "
+                      f"for daqp {DAQP_VERSION}, which pyproject.toml pins")
+    try:
+        lib = ctypes.CDLL(daqp.__file__)
+        lib.setup_daqp.argtypes = (ctypes.POINTER(Problem), _ptr, ctypes.POINTER(_double))
+        lib.setup_daqp.restype = _int
+        lib.daqp_update_ldp.argtypes = (_int, _ptr, ctypes.POINTER(Problem))
+        lib.daqp_update_ldp.restype = _int
+        lib.daqp_solve.argtypes = (ctypes.POINTER(Result), _ptr)
+        lib.daqp_solve.restype = None
+        for name in ("free_daqp_workspace", "free_daqp_ldp"):
+            getattr(lib, name).argtypes = (_ptr,)
+            getattr(lib, name).restype = None
+    except (OSError, AttributeError) as exc:
+        return None, f"DAQP's C API is not reachable in {daqp.__file__} ({exc})"
+    return lib, ""
 
 
-LIBRARY = _library()
+LIBRARY, UNAVAILABLE = _library()
 
 
 def _release(work: ctypes.Array[ctypes.c_char], held: list[bool]) -> None:
     """Free what DAQP allocated in a workspace that was set up (``held[0]``)."""
-    if held[0]:
+    if held[0] and LIBRARY is not None:
         LIBRARY.free_daqp_workspace(ctypes.addressof(work))
         LIBRARY.free_daqp_ldp(ctypes.addressof(work))
         held[0] = False
@@ -130,3 +139,49 @@ class DaqpWorkspace:
         LIBRARY.daqp_update_ldp(UPDATE_F_BOUNDS_SENSE, self.work_address, self._problem_ref)
         LIBRARY.daqp_solve(self._result_ref, self.work_address)
         return self.result.exitflag, self.result.iter
+
+
+class ModelWorkspace:
+    """:class:`DaqpWorkspace`'s solves through DAQP's Python module (``daqp.Model``), where
+    the C API cannot be reached: the same arrays, set-up and solves."""
+
+    def __init__(self, H: FloatArray, A: FloatArray, upper: FloatArray,
+                 lower: FloatArray) -> None:
+        self.H = np.ascontiguousarray(H, dtype=float)
+        self.A = np.ascontiguousarray(A, dtype=float)
+        self.f = np.zeros(H.shape[0])
+        self.upper, self.lower = upper, lower
+        self.sense = np.zeros(upper.size, dtype=np.intc)
+        self.x = np.zeros(H.shape[0])
+        self._model = daqp.Model()
+
+    def set_up(self) -> int:
+        """:meth:`DaqpWorkspace.set_up`."""
+        self.f[:] = 0.0
+        self.sense[:] = 0
+        self._model = daqp.Model()
+        flag, _ = self._model.setup(self.H, self.f, self.A, self.upper, self.lower, self.sense)
+        return int(flag)
+
+    def solve(self) -> tuple[int, int]:
+        """:meth:`DaqpWorkspace.solve`."""
+        self._model.update(None, self.f, None, self.upper, self.lower, self.sense)
+        x, _, flag, info = self._model.solve()
+        self.x[:] = x
+        return int(flag), int(info["iterations"])
+
+
+def make_workspace(H: FloatArray, A: FloatArray, upper: FloatArray,
+                   lower: FloatArray) -> DaqpWorkspace | ModelWorkspace:
+    """A :class:`DaqpWorkspace`, or where DAQP's C API cannot be reached a
+    :class:`ModelWorkspace` (after a warning: same results, slower)."""
+    if LIBRARY is not None:
+        return DaqpWorkspace(H, A, upper, lower)
+    _warn_unavailable()
+    return ModelWorkspace(H, A, upper, lower)
+
+
+@functools.cache
+def _warn_unavailable() -> None:
+    warnings.warn(f"{UNAVAILABLE}: solving through daqp.Model (same results, slower)",
+                  RuntimeWarning, stacklevel=3)

@@ -13,7 +13,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from planner.daqp_workspace import DaqpWorkspace
+from planner.daqp_workspace import make_workspace
 from planner.receding_kernel import Matrices, RecedingKernel, make_kernel
 from planner.records import FloatArray, PlannerInputError
 
@@ -50,7 +50,7 @@ class QpBackend(Protocol):
 class DaqpBackend:
     """DAQP (dense dual active set) with one workspace, set up once: H is factorised and M
     stored at construction (and again only after a failed solve), so a solve only updates f
-    and the bounds (:class:`planner.daqp_workspace.DaqpWorkspace`). Simple bounds come
+    and the bounds (:func:`planner.daqp_workspace.make_workspace`). Simple bounds come
     first, then the rows of M. Every solve resets the sense flags to 0 (ordinary inactive
     inequalities), so it starts from an empty active set whatever was solved before: the
     result depends only on its own data, never on the previous solve."""
@@ -60,7 +60,7 @@ class DaqpBackend:
         self._n = n
         upper, lower = np.empty(n + M.shape[0]), np.empty(n + M.shape[0])
         upper[:n], lower[:n] = u_max, -u_max
-        self.workspace = DaqpWorkspace(H, M, upper, lower)
+        self.workspace = make_workspace(H, M, upper, lower)
         self._row_upper, self._row_lower = upper[n:], lower[n:]  # views
         self._crossed = np.empty(M.shape[0], dtype=bool)
         self._kernel: tuple[FloatArray, RecedingKernel | None] | None = None

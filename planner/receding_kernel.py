@@ -13,8 +13,9 @@ the kernel runs the steps in one call. It keeps the results to the last bit:
 * DAQP is called as :class:`planner.qp.DaqpBackend` calls it, on the same workspace;
 * the subtractions and the state update are the same operations in the same order.
 
-Where the kernels cannot be built, or NumPy's BLAS is not one this module knows
-(``scipy_cblas_dgemv64_``, the ILP64 OpenBLAS of NumPy's wheels), :func:`make_kernel`
+Where the kernels cannot be built, DAQP's C API cannot be reached
+(:func:`planner.daqp_workspace.make_workspace`), or NumPy's BLAS is not one this module
+knows (``scipy_cblas_dgemv64_``, the ILP64 OpenBLAS of NumPy's wheels), :func:`make_kernel`
 returns None and the steps run in Python: same results, slower.
 """
 
@@ -30,7 +31,7 @@ import numpy as np
 
 from planner import compiled
 from planner.compiled import address
-from planner.daqp_workspace import LIBRARY, DaqpWorkspace
+from planner.daqp_workspace import LIBRARY, DaqpWorkspace, ModelWorkspace
 from planner.records import FloatArray
 
 Matrices = tuple[FloatArray, FloatArray, FloatArray, FloatArray]  # A, B, Fx, Mx of the MPC
@@ -115,6 +116,7 @@ class RecedingKernel:
 
     def __init__(self, lib: ctypes.CDLL, dgemv: int, workspace: DaqpWorkspace,
                  mats: Matrices) -> None:
+        assert LIBRARY is not None  # a DaqpWorkspace exists only where it is loaded
         A, B, Fx, Mx = mats
         n, rows = Fx.shape[0], Mx.shape[0]
         self._held = (A, B, Fx, Mx, workspace)
@@ -149,10 +151,13 @@ class RecedingKernel:
         return Steps(stop, int(self._out[0]), int(self._out[1]))
 
 
-def make_kernel(workspace: DaqpWorkspace, mats: Matrices) -> RecedingKernel | None:
+def make_kernel(workspace: DaqpWorkspace | ModelWorkspace,
+                mats: Matrices) -> RecedingKernel | None:
     """The kernel for ``mats`` = (A, B, Fx, Mx) on ``workspace``, or None where the kernels
     or NumPy's BLAS are not available (module docstring), or a matrix is not C-contiguous
     float64 (NumPy might then call its BLAS another way)."""
+    if not isinstance(workspace, DaqpWorkspace):  # DAQP's C API not reachable
+        return None
     if not all(m.flags.c_contiguous and m.dtype == np.float64 for m in mats):
         return None
     lib = compiled.library()

@@ -7,12 +7,11 @@ from __future__ import annotations
 import ctypes
 from dataclasses import replace
 
-import daqp
 import numpy as np
 import pytest
 
 from planner.config import EgoGeometry, MpcConfig, ProposedConfig
-from planner.daqp_workspace import DaqpWorkspace
+from planner.daqp_workspace import DaqpWorkspace, ModelWorkspace
 from planner.mpc import condense, horizon_bounds, receding_horizon
 from planner.proposed import ProposedPlanner
 from planner.qp import DaqpBackend
@@ -23,33 +22,6 @@ from testbench.bench_planner import scenario1_situations
 MPC = condense(MpcConfig(), EgoGeometry(), 5.0)
 N = MPC.config.horizon
 ROWS = MPC.M.shape[0]
-
-
-class _ModelSolves:
-    """The same solves through DAQP's Python module, as the back end made them before it
-    called the C API: set up with unbounded rows, ``update`` f, bounds and sense, ``solve``,
-    a new model after a failure."""
-
-    def __init__(self, u_max: float) -> None:
-        self.upper = np.concatenate([np.full(N, u_max), np.full(ROWS, np.inf)])
-        self.lower = -self.upper
-        self.sense = np.zeros(N + ROWS, dtype=np.intc)
-        self.model = self._set_up()
-
-    def _set_up(self) -> daqp.Model:
-        self.upper[N:], self.lower[N:] = np.inf, -np.inf
-        self.sense[:] = 0
-        model = daqp.Model()
-        model.setup(MPC.H, np.zeros(N), MPC.M, self.upper, self.lower, self.sense)
-        return model
-
-    def solve(self, f, lower, upper) -> tuple[np.ndarray, int, int]:
-        self.upper[N:], self.lower[N:] = upper, lower
-        self.model.update(None, f, None, self.upper, self.lower, self.sense)
-        x, _, flag, info = self.model.solve()
-        if flag != 1:
-            self.model = self._set_up()
-        return x, flag, info["iterations"]
 
 
 def _problems(count: int):
@@ -66,22 +38,30 @@ def _problems(count: int):
             yield f, centre - width, centre + width
 
 
-def test_the_workspace_solves_as_daqps_python_module():
-    reference = _ModelSolves(0.05)
+def _workspace(kind):
     upper = np.concatenate([np.full(N, 0.05), np.full(ROWS, np.inf)])
-    workspace = DaqpWorkspace(MPC.H, MPC.M, upper, -upper)
+    workspace = kind(MPC.H, MPC.M, upper, -upper)
     assert workspace.set_up() >= 0
+    return workspace
+
+
+def test_the_workspace_solves_as_daqps_python_module():
+    """The C API's solves against daqp.Model's (ModelWorkspace, which calls only the
+    module), a new set-up after each failure as the back end does."""
+    workspaces = _workspace(DaqpWorkspace), _workspace(ModelWorkspace)
     flags = []
-    for f, lower, row_upper in _problems(60):
-        want_x, want_flag, want_iterations = reference.solve(f, lower, row_upper)
-        workspace.f[:] = f
-        workspace.upper[N:], workspace.lower[N:] = row_upper, lower
-        flag, iterations = workspace.solve()
+    for f, lower, upper in _problems(60):
+        results = []
+        for workspace in workspaces:
+            workspace.f[:] = f
+            workspace.upper[N:], workspace.lower[N:] = upper, lower
+            results.append((*workspace.solve(), workspace.x.copy()))
+            if results[-1][0] != 1:
+                workspace.upper[N:], workspace.lower[N:] = np.inf, -np.inf
+                assert workspace.set_up() >= 0
+        (flag, iterations, x), (want_flag, want_iterations, want_x) = results
         assert (flag, iterations) == (want_flag, want_iterations)
-        assert np.array_equal(workspace.x, want_x)
-        if flag != 1:
-            workspace.upper[N:], workspace.lower[N:] = np.inf, -np.inf
-            assert workspace.set_up() >= 0
+        assert np.array_equal(x, want_x)
         flags.append(flag)
     assert flags.count(1) == 48 and len(set(flags)) > 1  # optimal ones and failures
 
@@ -120,11 +100,26 @@ def _corridor(rng: np.random.Generator, ds: float, size: int = 2 * N + 1) -> Cor
     return Corridor(s=ds * np.arange(size), l_min=centre - half, l_max=centre + half)
 
 
+def _module_backend() -> DaqpBackend:
+    """The DAQP back end solving through daqp.Model, as where the C API is not reachable."""
+    backend = DaqpBackend(MPC.H, MPC.M, 0.05)
+    w = backend.workspace
+    backend.workspace = ModelWorkspace(w.H, w.A, w.upper, w.lower)
+    backend.set_up()
+    assert backend.kernel((MPC.A, MPC.B, MPC.Fx, MPC.Mx)) is None
+    return backend
+
+
 def _both(corridor: Corridor, x0, **kwargs):
+    """The receding horizon with the kernel, and without it, both with the C API's workspace
+    and with daqp.Model's; the last two must be equal too."""
     fast, slow = DaqpBackend(MPC.H, MPC.M, 0.05), _PythonSteps(MPC.H, MPC.M, 0.05)
     assert fast.kernel((MPC.A, MPC.B, MPC.Fx, MPC.Mx)) is not None
-    return (receding_horizon(MPC, fast, np.asarray(x0, float), corridor, **kwargs),
-            receding_horizon(MPC, slow, np.asarray(x0, float), corridor, **kwargs))
+    x0 = np.asarray(x0, float)
+    module = receding_horizon(MPC, _module_backend(), x0, corridor, **kwargs)
+    python = receding_horizon(MPC, slow, x0, corridor, **kwargs)
+    assert _same(module, python)
+    return receding_horizon(MPC, fast, x0, corridor, **kwargs), python
 
 
 def _same(a, b) -> bool:
@@ -200,3 +195,21 @@ def test_the_band_rows_are_the_band_per_solve(m):
         upper[k, : min(m, N) - k] = band[k:min(m, N)] + 0.3
     assert np.array_equal(bounds.lower[:, 5 * N :], lower)
     assert np.array_equal(bounds.upper[:, 5 * N :], upper)
+
+
+def test_another_daqp_version_is_solved_through_its_python_module(monkeypatch):
+    """The C structures are declared for the pinned version: another one is not called
+    through them, and the planner says so once and solves through daqp.Model."""
+    import planner.daqp_workspace as dw
+
+    monkeypatch.setattr(dw.importlib.metadata, "version", lambda name: "0.10.9")
+    lib, why = dw._library()
+    assert lib is None and "daqp 0.10.9 is installed" in why and dw.DAQP_VERSION in why
+    monkeypatch.setattr(dw, "LIBRARY", None)
+    monkeypatch.setattr(dw, "UNAVAILABLE", why)
+    dw._warn_unavailable.cache_clear()
+    upper = np.concatenate([np.full(N, 0.05), np.full(ROWS, np.inf)])
+    with pytest.warns(RuntimeWarning, match=r"0\.10\.9 is installed.*daqp\.Model"):
+        workspace = dw.make_workspace(MPC.H, MPC.M, upper, -upper)
+    assert isinstance(workspace, ModelWorkspace)
+    dw._warn_unavailable.cache_clear()
