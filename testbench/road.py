@@ -207,11 +207,14 @@ class Road:
         self.length = starts[-1]
         stations: list[FloatArray] = []
         self._seg_offset: list[int] = []
-        self._seg_h: list[float] = []
+        # per segment what pose_at reads: start station, node spacing, first node's index
+        # in the table, k0 and sharpness (read every controller step, so computed once)
+        self._pose_pieces: list[tuple[float, float, int, float, float]] = []
         for start, seg in zip(starts, self.segments, strict=False):
             n = max(1, math.ceil(seg.length / TABLE_SPACING))
             self._seg_offset.append(sum(len(a) for a in stations))
-            self._seg_h.append(seg.length / n)
+            self._pose_pieces.append((start, seg.length / n, self._seg_offset[-1], seg.k0,
+                                      seg.sharpness))
             stations.append(start + np.linspace(0.0, seg.length, n + 1))
         table = self.reference(np.concatenate(stations))
         # nodes on a segment's end are evaluated with that segment's closed form
@@ -334,13 +337,13 @@ class Road:
             x0, y0, th0 = self._tab_x[end], self._tab_y[end], self._tab_th[end]
             u = s if s <= 0.0 else s - self.length
             return x0 + u * math.cos(th0), y0 + u * math.sin(th0), th0, 0.0, 0.0
-        i = min(bisect.bisect_right(self._starts, s) - 1, len(self.segments) - 1)
-        seg = self.segments[i]
-        c = seg.sharpness
-        m = round((s - self._starts[i]) / self._seg_h[i])
-        j = self._seg_offset[i] + m
-        u = s - self._starts[i] - m * self._seg_h[i]
-        k_node = seg.k0 + c * m * self._seg_h[i]
+        pieces = self._pose_pieces
+        start, h, offset, k0, c = pieces[min(bisect.bisect_right(self._starts, s) - 1,
+                                             len(pieces) - 1)]
+        m = round((s - start) / h)
+        j = offset + m
+        u = s - start - m * h
+        k_node = k0 + c * m * h
         th0 = self._tab_th[j]
         dth = k_node * u + 0.5 * c * u * u
         # chord of the step: direction = mean heading, length from the mean curvature
