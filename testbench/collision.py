@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+Corners = tuple[tuple[float, float], tuple[float, float], tuple[float, float],
+                tuple[float, float]]
+
 
 class Footprint(NamedTuple):
     """A rectangle: centre (x, y), heading ``yaw`` [rad], ``length`` along it, ``width``.
@@ -27,17 +30,20 @@ class Footprint(NamedTuple):
         """Circumradius (half diagonal)."""
         return 0.5 * math.hypot(self.length, self.width)
 
-    def corners(self) -> tuple[tuple[float, float], ...]:
-        """The four corners, counter-clockwise from front-left."""
+    def corners(self) -> Corners:
+        """The four corners, counter-clockwise from front-left: ``(x, y) + a hl (c, s) +
+        b hw (-s, c)`` for the signs (a, b) = (1, 1), (-1, 1), (-1, -1), (1, -1), with each
+        of the four products ``hl c``, ``hl s``, ``hw c``, ``hw s`` computed once (a sign
+        times a product is exact, and adding a negated term is subtracting it)."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         hl, hw = 0.5 * self.length, 0.5 * self.width
-        return tuple(
-            (self.x + a * hl * c - b * hw * s, self.y + a * hl * s + b * hw * c)
-            for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1))
-        )
+        lc, ls, wc, ws = hl * c, hl * s, hw * c, hw * s
+        x, y = self.x, self.y
+        return ((x + lc - ws, y + ls + wc), (x - lc - ws, y - ls + wc),
+                (x - lc + ws, y - ls - wc), (x + lc + ws, y + ls - wc))
 
 
-def _separated(a: Footprint, b: Footprint, corners_b: tuple[tuple[float, float], ...]) -> bool:
+def _separated(a: Footprint, b: Footprint, corners_b: Corners) -> bool:
     """True if one of ``a``'s two axes separates ``a`` from ``b``."""
     c, s = math.cos(a.yaw), math.sin(a.yaw)
     for (ux, uy), half in (((c, s), 0.5 * a.length), ((-s, c), 0.5 * a.width)):
@@ -48,15 +54,19 @@ def _separated(a: Footprint, b: Footprint, corners_b: tuple[tuple[float, float],
     return False
 
 
-def overlap(a: Footprint, b: Footprint) -> bool:
-    """Whether the rectangles intersect (touching counts as intersecting)."""
+def _overlap(a: Footprint, b: Footprint, corners_a: Corners, corners_b: Corners) -> bool:
+    """:func:`overlap` with both footprints' corners given."""
     if math.hypot(a.x - b.x, a.y - b.y) > a.radius + b.radius:
         return False
-    return not (_separated(a, b, b.corners()) or _separated(b, a, a.corners()))
+    return not (_separated(a, b, corners_b) or _separated(b, a, corners_a))
 
 
-def _edges(corners: tuple[tuple[float, float], ...]) -> list[tuple[float, float, float, float,
-                                                                   float]]:
+def overlap(a: Footprint, b: Footprint) -> bool:
+    """Whether the rectangles intersect (touching counts as intersecting)."""
+    return _overlap(a, b, a.corners(), b.corners())
+
+
+def _edges(corners: Corners) -> list[tuple[float, float, float, float, float]]:
     """Each edge of a polygon as its start, direction and squared length."""
     out = []
     for k, (ax, ay) in enumerate(corners):
@@ -66,21 +76,31 @@ def _edges(corners: tuple[tuple[float, float], ...]) -> list[tuple[float, float,
     return out
 
 
+def separation(a: Footprint, b: Footprint) -> tuple[float, bool]:
+    """:func:`distance` and :func:`overlap` of the rectangles at once (each footprint's
+    corners computed once for both)."""
+    ca, cb = a.corners(), b.corners()
+    if _overlap(a, b, ca, cb):
+        return 0.0, True
+    hypot = math.hypot
+    best = math.inf  # min() of the same sequence: the first smallest value, NaN skipped
+    for points, edges in ((ca, _edges(cb)), (cb, _edges(ca))):
+        for px, py in points:
+            for ax, ay, dx, dy, d2 in edges:
+                t = ((px - ax) * dx + (py - ay) * dy) / d2
+                t = 0.0 if t < 0.0 else t  # min(max(t, 0.0), 1.0) as max and min decide
+                t = 1.0 if t > 1.0 else t
+                d = hypot(px - ax - t * dx, py - ay - t * dy)
+                if d < best:
+                    best = d
+    return best, False
+
+
 def distance(a: Footprint, b: Footprint) -> float:
     """Smallest distance between the rectangles (0 when they overlap): from every corner of
     each to every edge of the other (the foot of the corner clamped to the edge), with each
     edge's direction and squared length computed once."""
-    if overlap(a, b):
-        return 0.0
-    ca, cb = a.corners(), b.corners()
-    hypot = math.hypot
-    return min(math.inf, *(
-        hypot(px - ax - t * dx, py - ay - t * dy)
-        for p, q in ((ca, _edges(cb)), (cb, _edges(ca)))
-        for px, py in p
-        for ax, ay, dx, dy, d2 in q
-        for t in (min(max(((px - ax) * dx + (py - ay) * dy) / d2, 0.0), 1.0),)
-    ))
+    return separation(a, b)[0]
 
 
 def distance_lower_bound(a: Footprint, b: Footprint) -> float:

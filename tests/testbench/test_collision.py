@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from testbench.collision import Footprint, distance, distance_lower_bound, overlap
+from testbench.collision import (
+    Footprint,
+    distance,
+    distance_lower_bound,
+    overlap,
+    separation,
+)
 
 
 def test_side_by_side_boxes_have_the_lane_gap():
@@ -65,3 +71,38 @@ def test_distance_is_the_corner_edge_walk_to_the_last_bit():
         a = Footprint(*rng.normal(0.0, 5.0, 2), rng.uniform(-4, 4), *rng.uniform(1.0, 6.0, 2))
         b = Footprint(*rng.normal(0.0, 5.0, 2), rng.uniform(-4, 4), *rng.uniform(1.0, 6.0, 2))
         assert distance(a, b) == _walk_distance(a, b)
+
+
+def _plain_corners(f: Footprint) -> tuple[tuple[float, float], ...]:
+    """Reference: each corner as centre + sign * half length * direction + sign * half
+    width * normal, evaluated term by term."""
+    c, s = math.cos(f.yaw), math.sin(f.yaw)
+    hl, hw = 0.5 * f.length, 0.5 * f.width
+    return tuple((f.x + a * hl * c - b * hw * s, f.y + a * hl * s + b * hw * c)
+                 for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1)))
+
+
+def _random_footprint(rng: np.random.Generator) -> Footprint:
+    return Footprint(*rng.normal(0.0, 5.0, 2), rng.uniform(-4, 4), *rng.uniform(1.0, 6.0, 2))
+
+
+def test_corners_are_the_term_by_term_sum_to_the_last_bit():
+    rng = np.random.default_rng(5)
+    for _ in range(5000):
+        f = _random_footprint(rng)
+        assert f.corners() == _plain_corners(f)
+    for f in (Footprint(0.0, -0.0, 0.0, 4.9, 1.9), Footprint(-0.0, 0.0, math.pi, 0.0, 1.0),
+              Footprint(1e300, -1e-300, -math.pi / 2, 4.9, 1.9)):
+        assert f.corners() == _plain_corners(f)
+
+
+def test_separation_is_distance_and_overlap():
+    rng = np.random.default_rng(12)
+    hits = 0
+    for _ in range(3000):
+        a, b = _random_footprint(rng), _random_footprint(rng)
+        gap, hit = separation(a, b)
+        assert hit == overlap(a, b)
+        assert gap == _walk_distance(a, b) == distance(a, b)
+        hits += hit
+    assert 0 < hits < 3000  # both outcomes were exercised
