@@ -11,6 +11,7 @@ Signal names and units are converted by an :class:`vehicle.fmu_map.FmuMapping`.
 from __future__ import annotations
 
 import math
+import operator
 import shutil
 from ctypes import Array, byref
 from pathlib import Path
@@ -78,8 +79,10 @@ class FmuVehicle:
         self._init_refs = [refs[s.name] for s in m.initial]
         self._in_vr, self._in_values = _ctypes_buffers(self._in_refs)
         self._out_vr, self._out_values = _ctypes_buffers(self._out_refs)
-        # each step converts every output: the mapping's scales and offsets read once
-        self._out_scale_offset = [(m.scale, m.offset) for m in self.mapping.outputs]
+        # each step converts every signal: the mapping's scales and offsets read once
+        self._in_scale_offset = [(m.scale, m.offset) for m in self.mapping.inputs]
+        self._out_scales = [m.scale for m in self.mapping.outputs]
+        self._out_offsets = [m.offset for m in self.mapping.outputs]
         self._rw_ratio = m.road_wheel_ratio
         self.name = f"fmu:{self.path.name}"
         self.geometry: VehicleGeometry = m.geometry or BMW5.geometry()
@@ -143,10 +146,11 @@ class FmuVehicle:
             raise VehicleModelError(f"FMU {self.path.name}: step() before reset()")
         swa = inputs.steering_wheel_angle
         steer = swa / self._rw_ratio if self._rw_ratio is not None else swa
-        m_in, values = self.mapping.inputs, self._in_values
-        values[0] = m_in[0].apply(steer)
-        values[1] = m_in[1].apply(inputs.accel_pedal)
-        values[2] = m_in[2].apply(inputs.brake_pedal)
+        (s0, o0), (s1, o1), (s2, o2) = self._in_scale_offset  # SignalMap.apply, inlined
+        values = self._in_values
+        values[0] = s0 * steer + o0
+        values[1] = s1 * inputs.accel_pedal + o1
+        values[2] = s2 * inputs.brake_pedal + o2
         slave = self._slave
         try:
             slave.fmi2SetReal(slave.component, self._in_vr, len(values), values)
@@ -169,9 +173,9 @@ class FmuVehicle:
             slave.fmi2GetReal(slave.component, self._out_vr, len(raw), raw)
         except FMICallException as exc:
             raise self._error(exc.function, exc) from exc
-        # SignalMap.apply, inlined
-        return [scale * v + offset
-                for (scale, offset), v in zip(self._out_scale_offset, raw[:], strict=True)]
+        # SignalMap.apply (scale * value + offset), inlined
+        return list(map(operator.add, map(operator.mul, self._out_scales, raw[:]),
+                        self._out_offsets))
 
     def close(self) -> None:
         """Terminate and free the instance, unload the library, delete the unzipped files."""

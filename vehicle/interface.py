@@ -31,6 +31,12 @@ class VehicleInputs:
 
     def validate(self, max_steering_wheel_angle: float = 4.0 * math.pi) -> None:
         """Raise :class:`VehicleInputError` naming the first invalid signal."""
+        swa, accel, brake = self.steering_wheel_angle, self.accel_pedal, self.brake_pedal
+        # every step: the quick answer first (NaN fails every comparison, an infinite pedal
+        # its range; only the steering limit may itself be infinite)
+        if (math.isfinite(swa) and abs(swa) <= max_steering_wheel_angle
+                and 0.0 <= accel <= 1.0 and 0.0 <= brake <= 1.0):
+            return
         for name, value in zip(_INPUT_NAMES, _input_values(self), strict=True):
             if not math.isfinite(value):
                 raise VehicleInputError(f"input {name} is {value!r}; expected a finite number")

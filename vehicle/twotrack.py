@@ -128,6 +128,8 @@ class TwoTrackVehicle:
 
     def _check_finite(self) -> None:
         values = self._s[: len(eq.STATE_NAMES)].tolist()
+        if all(map(math.isfinite, values)):  # every step: the quick answer first
+            return
         for name, value in zip(eq.STATE_NAMES, values, strict=True):
             if not math.isfinite(value):
                 raise VehicleModelError(

@@ -201,3 +201,19 @@ def test_factory_errors_name_expected_kinds(tmp_path):
 def test_default_mapping_is_identity():
     assert all(s.name == n and s.scale == 1.0 and s.offset == 0.0
                for _, n, s in DEFAULT_MAPPING.signals())  # fmt: skip
+
+
+def test_outputs_are_the_mapping_applied_to_the_raw_values(bicycle_fmu):
+    """The adapter's inlined conversion is SignalMap.apply to the last bit."""
+    car = make_vehicle(str(bicycle_fmu), MAP)
+    try:
+        car.reset(InitialState(1.0, 2.0, 0.3, 25.0))
+        rng = np.random.default_rng(4)
+        for k in range(200):
+            out = car.step(0.01 * (k + 1), VehicleInputs(float(rng.uniform(-0.3, 0.3)),
+                                                         float(rng.uniform(0.0, 0.5)), 0.0))
+            raw = car._slave.getReal(car._out_refs)
+            expected = [m.apply(v) for m, v in zip(car.mapping.outputs, raw, strict=True)]
+            assert [getattr(out, name) for name in OUTPUT_NAMES] == expected
+    finally:
+        car.close()
