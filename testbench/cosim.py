@@ -47,7 +47,7 @@ from planner.records import (
     ReferenceCurvature,
     RefinedPath,
 )
-from testbench.collision import Footprint, distance, distance_lower_bound, overlap
+from testbench.collision import Footprint, distance_lower_bound, separation
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
 from testbench.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
 from testbench.minimal_risk import MinimalRisk
@@ -146,6 +146,13 @@ class CoSimulation:
         cycles: list[PlanCycle] = []
         centre_offset = 0.5 * (geo.cg_to_front - geo.cg_to_rear)
         ego_length = geo.cg_to_front + geo.cg_to_rear
+        # what every step reads and no step changes, looked up once
+        gap_config, path_resolution = self.config.gap, self.config.path_resolution
+        ego_width, ego_front, ego_half_length = geo.width, geo.cg_to_front, 0.5 * ego_length
+        ego_half_width = 0.5 * geo.width
+        targets = traffic.targets
+        target_sizes = [(target.spec.length, target.spec.width) for target in targets]
+        project, pose_at, steer_at = road.project, road.pose_at, self.lateral.steer
         min_gap = math.inf
         collisions = 0
         status, message = "completed", f"simulated {sc.duration:g} s"
@@ -155,7 +162,7 @@ class CoSimulation:
         tracked: TrackedPath | None = None
         held: RefinedPath | None = None  # the lane held during minimal-risk braking
         try:
-            rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
+            rx, ry, rth, _, _ = pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
             out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
                                              rth + sc.ego.heading, sc.ego.start_speed))
@@ -165,51 +172,52 @@ class CoSimulation:
                 bad = out.first_non_finite()
                 if bad is not None:
                     raise FloatingPointError(f"vehicle output {bad} is not finite at t = {t:.2f} s")
-                s, l = road.project(out.x, out.y, s_hint)
+                x, y, yaw, vx = out.x, out.y, out.yaw, out.vx
+                s, l = project(x, y, s_hint)
                 s_hint = s
+                pose = pose_at(s)
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
-                error = tracked.locate(out.x, out.y).error if tracked is not None else 0.0
-                ego_lon = EgoLongitudinal(s, out.vx, geo.cg_to_front, 0.5 * geo.width, l)
+                error = tracked.locate(x, y).error if tracked is not None else 0.0
+                ego_lon = EgoLongitudinal(s, vx, ego_front, ego_half_width, l)
                 if k % plan_every == 0:
                     lanes = road.lanes(sc.ego.lane, (s, l))  # lanes may begin or end
-                    plan = self._plan_cycle(t, out, s, l, traffic, lanes, plan, cycles,
+                    plan = self._plan_cycle(t, out, s, l, pose, traffic, lanes, plan, cycles,
                                             snapshots)
-                    heading = out.yaw - road.pose_at(s)[2]
-                    l_rate = out.vx * math.sin(heading) + out.vy * math.cos(heading)
+                    heading = yaw - pose[2]
+                    l_rate = vx * math.sin(heading) + out.vy * math.cos(heading)
                     minimal_risk.update(
                         plan.status, l, l_rate,
-                        lanes, partial(closing_from_behind, self.config.gap, ego_lon,
-                                       ego_half_length=0.5 * ego_length,
-                                       targets=traffic.targets))
-                    held = (_lane_path(EgoFrenetState(s, l, l_rate / max(out.vx, 1.0), 0.0,
-                                                      max(out.vx, 0.0)),
-                                       minimal_risk.lane_l, self.config.path_resolution)
+                        lanes, partial(closing_from_behind, gap_config, ego_lon,
+                                       ego_half_length=ego_half_length, targets=targets))
+                    held = (_lane_path(EgoFrenetState(s, l, l_rate / max(vx, 1.0), 0.0,
+                                                      max(vx, 0.0)),
+                                       minimal_risk.lane_l, path_resolution)
                             if minimal_risk.holds_lane else None)
                     tracked = tracked_path(road, held if held is not None else plan.path,
-                                           self.config.path_resolution)
+                                           path_resolution)
                     if progress is not None:
                         progress(t, sc.duration)
                 assert plan is not None and tracked is not None
-                rear_threat = closing_from_behind(self.config.gap, ego_lon, l, 0.5 * ego_length,
-                                                  traffic.targets)
-                leaders = selector.leaders(t, plan, traffic.targets, ego_lon, rear_threat, held)
-                steer = self.lateral.steer(tracked, out.x, out.y, out.yaw, out.vx,
-                                           out.yaw_rate)
-                accel, brake = speed_ctl.pedals(out.vx, out.ax, dt, leaders,
+                rear_threat = closing_from_behind(gap_config, ego_lon, l, ego_half_length,
+                                                  targets)
+                leaders = selector.leaders(t, plan, targets, ego_lon, rear_threat, held)
+                steer = steer_at(tracked, x, y, yaw, vx, out.yaw_rate)
+                accel, brake = speed_ctl.pedals(vx, out.ax, dt, leaders,
                                                 minimal_risk.decel(rear_threat))
-                cy, sy = math.cos(out.yaw), math.sin(out.yaw)
-                ego = Footprint(out.x + centre_offset * cy, out.y + centre_offset * sy,
-                                out.yaw, ego_length, geo.width)
+                ego = Footprint(x + centre_offset * math.cos(yaw),
+                                y + centre_offset * math.sin(yaw), yaw, ego_length, ego_width)
                 hit = False
-                for j, target in enumerate(traffic.targets):
-                    fp = Footprint(target.x, target.y, target.yaw, target.spec.length,
-                                   target.spec.width)
+                for j, (target, (length, width)) in enumerate(zip(targets, target_sizes,
+                                                                  strict=True)):
+                    tx, ty, tyaw = target.x, target.y, target.yaw
+                    fp = Footprint(tx, ty, tyaw, length, width)
                     if distance_lower_bound(ego, fp) < min_gap:
-                        min_gap = min(min_gap, distance(ego, fp))
-                        hit = hit or overlap(ego, fp)
-                    target_log[k, j] = (target.x, target.y, target.yaw, target.s, target.l)
-                log[k] = (t, out.x, out.y, out.yaw, out.vx, out.vy, out.yaw_rate, out.ax, out.ay,
+                        gap, touching = separation(ego, fp)
+                        min_gap = min(min_gap, gap)
+                        hit = hit or touching
+                    target_log[k, j] = (tx, ty, tyaw, target.s, target.l)
+                log[k] = (t, x, y, yaw, vx, out.vy, out.yaw_rate, out.ax, out.ay,
                           steer, out.road_wheel_angle, s, l, accel, brake, error,
                           float(speed_ctl.gap_active), speed_ctl.command,
                           float(minimal_risk.active))
@@ -218,7 +226,7 @@ class CoSimulation:
                     collisions = 1
                     status, message = "collision", f"collision with a target at t = {t:.2f} s"
                     break
-                sample = EgoSample(t, out, s, l, road.pose_at(s)[2])
+                sample = EgoSample(t, out, s, l, pose[2])
                 verdict = None
                 for monitor in monitors:
                     verdict = monitor.check(sample)
@@ -249,11 +257,14 @@ class CoSimulation:
             monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
         )
 
-    def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float, traffic: Traffic,
+    def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float,
+                    pose: tuple[float, float, float, float, float], traffic: Traffic,
                     lanes: LaneLayout, previous: Plan | None, cycles: list[PlanCycle],
                     snapshots: list[PlanSnapshot]) -> Plan:
-        """Build the planner input at time ``t``, plan (timed) and record the cycle."""
-        _, _, th, k_ref, dk_ref = self.road.pose_at(s)
+        """Build the planner input at time ``t`` with the ego at (s, l), where the reference
+        pose is ``pose`` (:meth:`testbench.road.Road.pose_at`), plan (timed) and record the
+        cycle."""
+        _, _, th, k_ref, dk_ref = pose
         course = out.yaw + math.atan2(out.vy, out.vx) if out.vx > 0.1 else out.yaw
         curvature = out.yaw_rate / out.vx if out.vx > 0.1 else 0.0
         dl, ddl = frenet_derivatives(l, math.atan2(math.sin(course - th), math.cos(course - th)),
