@@ -270,11 +270,11 @@ class CoSimulation:
         dl, ddl = frenet_derivatives(l, math.atan2(math.sin(course - th), math.cos(course - th)),
                                      curvature, k_ref, dk_ref)
         tracks = traffic.tracks()
-        ref = self.road.reference(s + CURVATURE_OFFSETS)
+        stations = s + CURVATURE_OFFSETS
         inp = PlanningInput(
             ego=EgoFrenetState(s, l, dl, ddl, math.hypot(out.vx, out.vy)),
             obstacles=tracks, lanes=lanes, previous=previous,
-            curvature=ReferenceCurvature(ref.s, ref.kappa),
+            curvature=ReferenceCurvature(stations, self.road.curvature(stations)),
         )
         t0 = time.perf_counter()
         plan = self.planner.plan(inp)

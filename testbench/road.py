@@ -227,6 +227,11 @@ class Road:
         self._tab_y = table.y.tolist()
         self._tab_th = table.theta.tolist()
         self._tree: cKDTree | None = None  # the table's KD-tree, built on the first to_frenet
+        self._uniform_layouts: dict[int, LaneLayout] = {}  # ego lane -> its uniform layout
+        # each piece's start, k0 and sharpness, the tangent beyond the end last (curvature())
+        self._piece_start = np.array(starts)
+        self._piece_k0 = np.array([seg.k0 for seg in self.segments] + [0.0])
+        self._piece_sharpness = np.array([seg.sharpness for seg in self.segments] + [0.0])
 
     def lanes(self, ego_lane: int, at: tuple[float, float] | None = None) -> LaneLayout:
         """The lane layout for an ego whose reference lane is ``ego_lane``.
@@ -238,8 +243,12 @@ class Road:
         lane of the layout that does (the ego's lane ends: the planner is drawn out of it).
         """
         lanes = self.lane_list
-        if self._uniform:
-            return LaneLayout.uniform(self.n_lanes, self.lane_width, ego_lane)
+        if self._uniform:  # the same layout wherever the ego is: made once per lane
+            layout = self._uniform_layouts.get(ego_lane)
+            if layout is None:
+                layout = LaneLayout.uniform(self.n_lanes, self.lane_width, ego_lane)
+                self._uniform_layouts[ego_lane] = layout
+            return layout
         if at is None or all(lane.exists(-math.inf, math.inf) for lane in lanes):
             return self._layout(lanes, ego_lane)
         s, l = at
@@ -292,14 +301,29 @@ class Road:
             first = self._piece_index(lo)
             if first == self._piece_index(hi):  # every station on one piece: no masks
                 return ReferencePoints(s, *self._piece(first, s))
-        n_seg = len(self.segments)
-        idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, n_seg)
-        idx = np.where((idx == n_seg) & (s <= self.length), n_seg - 1, idx)
+        idx = self._piece_indices(s)
         x, y, th, k, dk = (np.empty_like(s) for _ in range(5))
         for i in np.unique(idx):
             mask = idx == i
             x[mask], y[mask], th[mask], k[mask], dk[mask] = self._piece(int(i), s[mask])
         return ReferencePoints(s=s, x=x, y=y, theta=th, kappa=k, dkappa=dk)
+
+    def curvature(self, s: FloatArray) -> FloatArray:
+        """The reference line's curvature at stations ``s`` (vectorised): :meth:`reference`'s
+        ``kappa`` to the last bit (``k0 + sharpness * u`` on a segment, 0 on the straight
+        tangents beyond either end), without the positions and headings."""
+        s = np.asarray(s, dtype=float)
+        idx = self._piece_indices(s)
+        u = s - self._piece_start[idx]
+        tangent = ((idx == 0) & (u < 0.0)) | (idx == len(self.segments))
+        u[tangent] = 0.0  # no 0 * inf there
+        return np.where(tangent, 0.0, self._piece_k0[idx] + self._piece_sharpness[idx] * u)
+
+    def _piece_indices(self, s: FloatArray) -> np.ndarray:
+        """:meth:`_piece_index` of every station of ``s`` (NaN: beyond the end)."""
+        n_seg = len(self.segments)
+        idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, n_seg)
+        return np.where((idx == n_seg) & (s <= self.length), n_seg - 1, idx)
 
     def _piece_index(self, s: float) -> int:
         """The piece of station ``s``: its segment, or the segment count beyond the end."""

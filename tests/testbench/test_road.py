@@ -111,3 +111,22 @@ def test_reference_of_many_stations_is_each_station_alone_to_the_last_bit():
             for name in ("x", "y", "theta", "kappa", "dkappa"):
                 a, b = getattr(together, name)[i], getattr(alone, name)[0]
                 assert a == b or (math.isnan(a) and math.isnan(b)), (name, station)
+
+
+def test_curvature_is_the_reference_curvature_to_the_last_bit():
+    """Road.curvature gives reference().kappa: stations on one piece and on several, before
+    the start, on each segment and joint, beyond the end, -0.0 and NaN."""
+    rng = np.random.default_rng(8)
+    roads = (CURVE, Road((Segment.arc(80.0, -1 / 150), Segment.clothoid(60.0, -1 / 150, 1 / 90),
+                          Segment.straight(40.0)), 2, 3.5))
+    for road in roads:
+        joints = np.cumsum([0.0] + [seg.length for seg in road.segments])
+        for _ in range(200):
+            s = np.concatenate([rng.uniform(-40.0, road.length + 40.0, rng.integers(1, 60)),
+                                rng.choice(joints, 2)])
+            if rng.random() < 0.5:  # one piece only, as most planning cycles see it
+                s = rng.uniform(joints[1] + 1.0, joints[2] - 1.0, 30)
+            expected = road.reference(s).kappa
+            assert np.array_equal(road.curvature(s), expected)
+        odd = np.array([-0.0, math.nan, road.length, 0.0, -1e-300])
+        assert np.array_equal(road.curvature(odd), road.reference(odd).kappa, equal_nan=True)
