@@ -112,10 +112,10 @@ class TrackedPath:
         if m == n:
             return False
         start, stop = max(m - 1, 0), min(m + self._chunk, n)  # one point shared for the hops
-        index = np.arange(start, stop)
         first = m == 0 and stop < n
+        index = np.arange(start, stop + 1 if first else stop)
         if first:  # the last point too: its curvature continues the path beyond its end
-            index = np.append(index, n - 1)
+            index[-1] = n - 1
         part = self._convert(index)
         x, y = np.asarray(part.x, dtype=float), np.asarray(part.y, dtype=float)
         curvature = np.asarray(part.curvature, dtype=float)
@@ -131,17 +131,18 @@ class TrackedPath:
         self.heading += heading[fresh].tolist()
         self.curvature += curvature[fresh].tolist()
         # math.hypot and a running sum, as a point-by-point loop would compute them
-        hops = map(math.hypot, np.diff(x).tolist(), np.diff(y).tolist())
+        hops = map(math.hypot, (x[1:] - x[:-1]).tolist(), (y[1:] - y[:-1]).tolist())
         if m == 0:
             self.along += itertools.accumulate(hops, initial=0.0)
         else:
             self.along += itertools.accumulate(hops, initial=self.along[-1])
             self.along.pop(m)  # the shared point, already held
         along = np.array(self.along[start:])
+        seg_length = along[1:] - along[:-1]
         seg_curvature = 0.5 * (curvature[:-1] + curvature[1:])
         self._seg_curvature += seg_curvature.tolist()
-        self._seg_length += np.diff(along).tolist()
-        self._seg_turn += (seg_curvature * np.diff(along)).tolist()
+        self._seg_length += seg_length.tolist()
+        self._seg_turn += (seg_curvature * seg_length).tolist()
         if stop == n:
             self._last_curvature = self.curvature[-1]
         return True
@@ -246,17 +247,21 @@ def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArra
     ``scipy.interpolate.CubicHermiteSpline(s, l, dl)`` (outside ``s`` the end cubics
     continue), so the result is the same to the last bit; ``s`` must increase strictly.
     """
-    h = np.diff(s)
-    if not np.all(h > 0.0):
+    h = s[1:] - s[:-1]  # np.diff, without its Python-level dispatch
+    if not (h > 0.0).all():
         raise ValueError("refined path stations s must increase strictly")
-    slope = np.diff(l) / h
-    t = (dl[:-1] + dl[1:] - 2 * slope) / h
-    c0, c1, c2, c3 = t / h, (slope - dl[:-1]) / h - t, dl[:-1], l[:-1]
-    i = np.clip(np.searchsorted(s, at, side="right") - 1, 0, len(s) - 2)
+    slope = (l[1:] - l[:-1]) / h
+    d0 = dl[:-1]
+    t = (d0 + dl[1:] - 2 * slope) / h
+    c0, c1 = t / h, (slope - d0) / h - t
+    i = np.searchsorted(s, at, side="right") - 1
+    np.minimum(np.maximum(i, 0, out=i), len(s) - 2, out=i)  # np.clip, without its dispatch
     u = at - s[i]
     u2 = u * u
-    value = c3[i] + c2[i] * u + c1[i] * u2 + c0[i] * (u2 * u)
-    slope_at = c2[i] + c1[i] * u * 2.0 + c0[i] * u2 * 3.0
+    # the spline's c3 and c2 are l and l' at the interval's start; each picked once
+    c0, c1, c2 = c0[i], c1[i], d0[i]
+    value = l[i] + c2 * u + c1 * u2 + c0 * (u2 * u)
+    slope_at = c2 + c1 * u * 2.0 + c0 * u2 * 3.0
     return value, slope_at
 
 
