@@ -159,7 +159,8 @@ class LeaderSelector:
         elif (self._stop is not None and t - self._stop[1] <= c.hold_time
               and not self._blocking and not rear_threat):
             out.append(Leader(self._stop[0] - ego.s - ego.front, 0.0, c.comfort_decel))
-        self._blocking = {k: v for k, v in self._blocking.items() if t - v <= c.hold_time}
+        if self._blocking:  # usually empty
+            self._blocking = {k: v for k, v in self._blocking.items() if t - v <= c.hold_time}
         reach = self.look_ahead(ego.speed)
         for target in targets:
             tid = target.spec.id

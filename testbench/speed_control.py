@@ -76,7 +76,8 @@ class SpeedController:
         wanted = min(max(c.speed_gain * (self.set_speed - speed), -c.comfort_decel),
                      c.max_accel)
         gap = min((max(idm_acceleration(self.gap_config, speed, self.set_speed, leader),
-                        -leader.max_decel) for leader in leaders), default=math.inf)
+                        -leader.max_decel) for leader in leaders),
+                  default=math.inf) if leaders else math.inf  # most steps have no leader
         self.gap_active = gap < wanted
         wanted = min(wanted, gap)
         if decel_request > 0.0:
