@@ -159,26 +159,31 @@ class TrackedPath:
             pass
 
     def locate(self, px: float, py: float) -> PathPoint:
-        """Foot of (px, py), searching forward / backward from the previous foot."""
+        """Foot of (px, py), searching from the previous foot: forward while the foot lies
+        beyond the segment's end, then backward while it lies before the segment's start."""
         x, y = self.x, self.y  # the lists themselves: _extend adds to them in place
         i = self._hint
-        t = _segment_param(x, y, i, px, py)
-        while t > 1.0 and (i < len(x) - 2 or self._extend()):
-            i += 1
-            t = _segment_param(x, y, i, px, py)
-        while t < 0.0 and i > 0:
-            i -= 1
-            t = _segment_param(x, y, i, px, py)
+        forward = True
+        while True:  # one loop for both walks: each segment's parameter computed inline
+            x0, y0 = x[i], y[i]
+            dx, dy = x[i + 1] - x0, y[i + 1] - y0
+            t = ((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)
+            if forward and t > 1.0 and (i < len(x) - 2 or self._extend()):
+                i += 1
+            elif t < 0.0 and i > 0:
+                forward = False
+                i -= 1
+            else:
+                break
         self._hint = i
         # beyond either end the path continues as its end tangent
-        x0, y0, x1, y1 = x[i], y[i], x[i + 1], y[i + 1]
-        fx = x0 + t * (x1 - x0)
-        fy = y0 + t * (y1 - y0)
+        fx = x0 + t * dx
+        fy = y0 + t * dy
         tc = 0.0 if t < 0.0 else t  # min(max(t, 0.0), 1.0) as max and min decide
         tc = 1.0 if tc > 1.0 else tc
         h0 = self.heading[i]
         heading = h0 + tc * wrap_angle(self.heading[i + 1] - h0)
-        seg_heading = math.atan2(y1 - y0, x1 - x0)
+        seg_heading = math.atan2(dy, dx)
         error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
         a0 = self.along[i]
         return PathPoint(i, error, heading, a0 + t * (self.along[i + 1] - a0))
@@ -229,14 +234,6 @@ class TrackedPath:
         t = (along - a[i]) / (a[i + 1] - a[i])
         return (self.x[i] + t * (self.x[i + 1] - self.x[i]),
                 self.y[i] + t * (self.y[i + 1] - self.y[i]))
-
-
-def _segment_param(x: list[float], y: list[float], i: int, px: float, py: float) -> float:
-    """Parameter of the foot of (px, py) on the segment from point i to point i + 1 of the
-    polyline (x, y) (unclamped, 0..1 inside)."""
-    x0, y0 = x[i], y[i]
-    dx, dy = x[i + 1] - x0, y[i + 1] - y0
-    return ((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)
 
 
 def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArray

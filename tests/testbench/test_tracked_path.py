@@ -50,6 +50,33 @@ def walk_point_at(path: TrackedPath, along: float) -> tuple[float, float]:
             path.y[i] + t * (path.y[i + 1] - path.y[i]))
 
 
+def walk_locate(path: TrackedPath, hint: int, px: float, py: float) -> tuple[int, float, float,
+                                                                               float]:
+    """Reference: the foot of (px, py) by a forward walk from ``hint`` while the foot lies
+    past a segment's end, then a backward walk while it lies before a segment's start, each
+    segment's parameter computed by itself; (index, error, heading, along)."""
+    def param(i: int) -> float:
+        dx, dy = path.x[i + 1] - path.x[i], path.y[i + 1] - path.y[i]
+        return ((px - path.x[i]) * dx + (py - path.y[i]) * dy) / (dx * dx + dy * dy)
+
+    i = hint
+    t = param(i)
+    while t > 1.0 and i < len(path.x) - 2:
+        i += 1
+        t = param(i)
+    while t < 0.0 and i > 0:
+        i -= 1
+        t = param(i)
+    fx = path.x[i] + t * (path.x[i + 1] - path.x[i])
+    fy = path.y[i] + t * (path.y[i + 1] - path.y[i])
+    tc = min(max(t, 0.0), 1.0)
+    d = path.heading[i + 1] - path.heading[i]
+    heading = path.heading[i] + tc * math.atan2(math.sin(d), math.cos(d))
+    seg = math.atan2(path.y[i + 1] - path.y[i], path.x[i + 1] - path.x[i])
+    error = -(px - fx) * math.sin(seg) + (py - fy) * math.cos(seg)
+    return i, error, heading, path.along[i] + t * (path.along[i + 1] - path.along[i])
+
+
 def wiggly_path(seed: int, n: int = 300) -> TrackedPath:
     rng = np.random.default_rng(seed)
     heading = np.cumsum(rng.normal(0.0, 0.01, n))
@@ -180,3 +207,30 @@ def test_a_path_converted_in_chunks_answers_as_the_whole_path(chunk):
         for name in ("x", "y", "heading", "curvature", "along", "_seg_curvature",
                      "_seg_length", "_seg_turn"):
             assert getattr(lazy, name) == getattr(eager, name), name
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_locate_is_the_forward_then_backward_walk_to_the_last_bit(seed):
+    """Points jumping ahead and back, near and far from a wiggly path (and a lazily
+    converted one, whose walk converts chunks on the way), including before its start and
+    past its end: every foot and hint equal the plain walk's."""
+    rng = np.random.default_rng(seed)
+    eager = wiggly_path(seed)
+    whole = eager.convert_all()
+    points = CartesianPath(np.zeros(len(whole.x)), np.array(whole.x), np.array(whole.y),
+                           np.array(whole.heading), np.array(whole.curvature))
+    arrays = [np.asarray(a) for a in (points.s, points.x, points.y, points.heading,
+                                      points.curvature)]
+    lazy = TrackedPath.converted(len(whole.x),
+                                 lambda index: CartesianPath(*(a[index] for a in arrays)), 5)
+    hint = 0
+    for _ in range(3000):
+        k = int(rng.integers(-20, len(whole.x) + 20))
+        j = min(max(k, 0), len(whole.x) - 1)
+        px = whole.x[j] + float(rng.normal(0.0, rng.choice([0.1, 3.0, 30.0])))
+        py = whole.y[j] + float(rng.normal(0.0, rng.choice([0.1, 3.0, 30.0])))
+        expected = walk_locate(whole, hint, px, py)
+        hint = expected[0]
+        for path in (eager, lazy):
+            assert tuple(path.locate(px, py)) == expected
+            assert path._hint == hint
