@@ -216,6 +216,9 @@ class Road:
             self._pose_pieces.append((start, seg.length / n, self._seg_offset[-1], seg.k0,
                                       seg.sharpness))
             stations.append(start + np.linspace(0.0, seg.length, n + 1))
+        # between the ends a station bisects into a segment; a NaN one past them, to the last
+        # (where rounding its node index fails, as for every NaN)
+        self._pose_pieces.append(self._pose_pieces[-1])
         table = self.reference(np.concatenate(stations))
         # nodes on a segment's end are evaluated with that segment's closed form
         for i, (offset, seg) in enumerate(zip(self._seg_offset, self.segments, strict=True)):
@@ -322,7 +325,8 @@ class Road:
     def _piece_indices(self, s: FloatArray) -> np.ndarray:
         """:meth:`_piece_index` of every station of ``s`` (NaN: beyond the end)."""
         n_seg = len(self.segments)
-        idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, n_seg)
+        idx = np.searchsorted(self._starts, s, side="right") - 1
+        np.minimum(np.maximum(idx, 0, out=idx), n_seg, out=idx)  # np.clip, without its dispatch
         return np.where((idx == n_seg) & (s <= self.length), n_seg - 1, idx)
 
     def _piece_index(self, s: float) -> int:
@@ -361,9 +365,7 @@ class Road:
             x0, y0, th0 = self._tab_x[end], self._tab_y[end], self._tab_th[end]
             u = s if s <= 0.0 else s - self.length
             return x0 + u * math.cos(th0), y0 + u * math.sin(th0), th0, 0.0, 0.0
-        pieces = self._pose_pieces
-        start, h, offset, k0, c = pieces[min(bisect.bisect_right(self._starts, s) - 1,
-                                             len(pieces) - 1)]
+        start, h, offset, k0, c = self._pose_pieces[bisect.bisect_right(self._starts, s) - 1]
         m = round((s - start) / h)
         j = offset + m
         u = s - start - m * h

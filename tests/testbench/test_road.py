@@ -1,5 +1,6 @@
 """Road geometry: Frenet round trips, curvature on arcs and clothoids, fast vs exact path."""
 
+import bisect
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from testbench.road import Road, RoadError, Segment, frenet_derivatives
+from testbench.road import TABLE_SPACING, Road, RoadError, Segment, frenet_derivatives
 
 CURVE = Road((Segment.straight(150.0), Segment.clothoid(100.0, 0.0, -0.002),
               Segment.arc(600.0, -0.002), Segment.clothoid(80.0, -0.002, 0.004),
@@ -130,3 +131,41 @@ def test_curvature_is_the_reference_curvature_to_the_last_bit():
             assert np.array_equal(road.curvature(s), expected)
         odd = np.array([-0.0, math.nan, road.length, 0.0, -1e-300])
         assert np.array_equal(road.curvature(odd), road.reference(odd).kappa, equal_nan=True)
+
+
+def _plain_pose_at(road: Road, s: float) -> tuple[float, ...]:
+    """Reference: Road.pose_at with every per-segment value looked up or computed where it
+    is used (the segment's node spacing, table offset, k0 and sharpness)."""
+    if s <= 0.0 or s >= road.length:
+        return road.pose_at(s)  # the straight tangents: not what is checked here
+    i = min(bisect.bisect_right(road._starts, s) - 1, len(road.segments) - 1)
+    seg = road.segments[i]
+    h = seg.length / max(1, math.ceil(seg.length / TABLE_SPACING))
+    c = seg.sharpness
+    m = round((s - road._starts[i]) / h)
+    j = road._seg_offset[i] + m
+    u = s - road._starts[i] - m * h
+    k_node = seg.k0 + c * m * h
+    th0 = road._tab_th[j]
+    dth = k_node * u + 0.5 * c * u * u
+    k_mean = dth / u if u != 0.0 else 0.0
+    half = 0.5 * k_mean * u
+    chord = u * (math.sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+    direction = th0 + k_node * u / 2.0 + c * u * u / 6.0
+    return (road._tab_x[j] + chord * math.cos(direction),
+            road._tab_y[j] + chord * math.sin(direction), th0 + dth, k_node + c * u, c)
+
+
+def test_pose_at_is_the_plain_evaluation_to_the_last_bit():
+    rng = np.random.default_rng(2)
+    roads = (CURVE, Road((Segment.arc(80.3, -1 / 150), Segment.clothoid(60.7, -1 / 150, 1 / 90),
+                          Segment.straight(0.4), Segment.arc(33.3, 1 / 70)), 2, 3.5))
+    for road in roads:
+        joints = np.cumsum([0.0] + [seg.length for seg in road.segments])
+        stations = np.concatenate([rng.uniform(0.0, road.length, 5000), joints,
+                                   joints + 1e-9, joints - 1e-9, rng.integers(0, 300, 200)])
+        for s in stations.tolist():
+            assert road.pose_at(s) == _plain_pose_at(road, s), s
+        for pose_at in (road.pose_at, lambda s, road=road: _plain_pose_at(road, s)):
+            with pytest.raises(ValueError, match="NaN"):
+                pose_at(math.nan)
