@@ -28,7 +28,7 @@ class Footprint(NamedTuple):
     @property
     def radius(self) -> float:
         """Circumradius (half diagonal)."""
-        return 0.5 * math.hypot(self.length, self.width)
+        return circumradius(self.length, self.width)
 
     def corners(self) -> Corners:
         """The four corners, counter-clockwise from front-left: ``(x, y) + a hl (c, s) +
@@ -41,6 +41,11 @@ class Footprint(NamedTuple):
         x, y = self.x, self.y
         return ((x + lc - ws, y + ls + wc), (x - lc - ws, y - ls + wc),
                 (x - lc + ws, y - ls - wc), (x + lc + ws, y + ls - wc))
+
+
+def circumradius(length: float, width: float) -> float:
+    """Half the diagonal of a ``length`` x ``width`` rectangle."""
+    return 0.5 * math.hypot(length, width)
 
 
 def _separated(a: Footprint, b: Footprint, corners_b: Corners) -> bool:
@@ -105,4 +110,12 @@ def distance(a: Footprint, b: Footprint) -> float:
 
 def distance_lower_bound(a: Footprint, b: Footprint) -> float:
     """A cheap lower bound of :func:`distance`: centre distance minus both circumradii."""
-    return math.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius
+    return centre_bound(a.x, a.y, a.radius, b.x, b.y, b.radius)
+
+
+def centre_bound(ax: float, ay: float, a_radius: float, bx: float, by: float,
+                 b_radius: float) -> float:
+    """:func:`distance_lower_bound` of rectangles centred at (ax, ay) and (bx, by) with
+    circumradii ``a_radius`` and ``b_radius``: no footprints needed (the loop checks every
+    target each step, and most are far away)."""
+    return math.hypot(ax - bx, ay - by) - a_radius - b_radius

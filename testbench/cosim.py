@@ -47,7 +47,7 @@ from planner.records import (
     ReferenceCurvature,
     RefinedPath,
 )
-from testbench.collision import Footprint, distance_lower_bound, separation
+from testbench.collision import Footprint, centre_bound, circumradius, separation
 from testbench.driver import DriverGeometry, TrackedPath, make_controller
 from testbench.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
 from testbench.minimal_risk import MinimalRisk
@@ -151,7 +151,10 @@ class CoSimulation:
         ego_width, ego_front, ego_half_length = geo.width, geo.cg_to_front, 0.5 * ego_length
         ego_half_width = 0.5 * geo.width
         targets = traffic.targets
-        target_sizes = [(target.spec.length, target.spec.width) for target in targets]
+        ego_radius = circumradius(ego_length, geo.width)
+        target_shapes = [(target.spec.length, target.spec.width,
+                          circumradius(target.spec.length, target.spec.width))
+                         for target in targets]
         project, pose_at, steer_at = road.project, road.pose_at, self.lateral.steer
         min_gap = math.inf
         collisions = 0
@@ -205,15 +208,14 @@ class CoSimulation:
                 steer = steer_at(tracked, x, y, yaw, vx, out.yaw_rate)
                 accel, brake = speed_ctl.pedals(vx, out.ax, dt, leaders,
                                                 minimal_risk.decel(rear_threat))
-                ego = Footprint(x + centre_offset * math.cos(yaw),
-                                y + centre_offset * math.sin(yaw), yaw, ego_length, ego_width)
+                ex, ey = x + centre_offset * math.cos(yaw), y + centre_offset * math.sin(yaw)
+                ego = Footprint(ex, ey, yaw, ego_length, ego_width)
                 hit = False
-                for j, (target, (length, width)) in enumerate(zip(targets, target_sizes,
-                                                                  strict=True)):
+                for j, target in enumerate(targets):
+                    length, width, radius = target_shapes[j]
                     tx, ty, tyaw = target.x, target.y, target.yaw
-                    fp = Footprint(tx, ty, tyaw, length, width)
-                    if distance_lower_bound(ego, fp) < min_gap:
-                        gap, touching = separation(ego, fp)
+                    if centre_bound(ex, ey, ego_radius, tx, ty, radius) < min_gap:
+                        gap, touching = separation(ego, Footprint(tx, ty, tyaw, length, width))
                         min_gap = min(min_gap, gap)
                         hit = hit or touching
                     target_log[k, j] = (tx, ty, tyaw, target.s, target.l)

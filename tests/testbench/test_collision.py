@@ -7,6 +7,8 @@ import pytest
 
 from testbench.collision import (
     Footprint,
+    centre_bound,
+    circumradius,
     distance,
     distance_lower_bound,
     overlap,
@@ -106,3 +108,14 @@ def test_separation_is_distance_and_overlap():
         assert gap == _walk_distance(a, b) == distance(a, b)
         hits += hit
     assert 0 < hits < 3000  # both outcomes were exercised
+
+
+def test_centre_bound_is_the_footprints_lower_bound():
+    rng = np.random.default_rng(21)
+    for _ in range(5000):
+        a, b = _random_footprint(rng), _random_footprint(rng)
+        plain = (math.hypot(a.x - b.x, a.y - b.y) - 0.5 * math.hypot(a.length, a.width)
+                 - 0.5 * math.hypot(b.length, b.width))
+        assert centre_bound(a.x, a.y, circumradius(a.length, a.width), b.x, b.y,
+                            circumradius(b.length, b.width)) == plain
+        assert distance_lower_bound(a, b) == plain
