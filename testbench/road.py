@@ -319,14 +319,14 @@ class Road:
         idx = self._piece_indices(s)
         u = s - self._piece_start[idx]
         tangent = ((idx == 0) & (u < 0.0)) | (idx == len(self.segments))
-        u[tangent] = 0.0  # no 0 * inf there
+        u = np.where(tangent, 0.0, u)  # no 0 * inf there
         return np.where(tangent, 0.0, self._piece_k0[idx] + self._piece_sharpness[idx] * u)
 
     def _piece_indices(self, s: FloatArray) -> np.ndarray:
         """:meth:`_piece_index` of every station of ``s`` (NaN: beyond the end)."""
         n_seg = len(self.segments)
-        idx = np.searchsorted(self._starts, s, side="right") - 1
-        np.minimum(np.maximum(idx, 0, out=idx), n_seg, out=idx)  # np.clip, without its dispatch
+        # np.clip, without its dispatch
+        idx = np.minimum(np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0), n_seg)
         return np.where((idx == n_seg) & (s <= self.length), n_seg - 1, idx)
 
     def _piece_index(self, s: float) -> int:

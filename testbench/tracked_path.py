@@ -251,8 +251,8 @@ def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArra
     d0 = dl[:-1]
     t = (d0 + dl[1:] - 2 * slope) / h
     c0, c1 = t / h, (slope - d0) / h - t
-    i = np.searchsorted(s, at, side="right") - 1
-    np.minimum(np.maximum(i, 0, out=i), len(s) - 2, out=i)  # np.clip, without its dispatch
+    # np.clip, without its dispatch
+    i = np.minimum(np.maximum(np.searchsorted(s, at, side="right") - 1, 0), len(s) - 2)
     u = at - s[i]
     u2 = u * u
     # the spline's c3 and c2 are l and l' at the interval's start; each picked once
