@@ -112,10 +112,10 @@ class TrackedPath:
         if m == n:
             return False
         start, stop = max(m - 1, 0), min(m + self._chunk, n)  # one point shared for the hops
-        index = np.arange(start, stop)
         first = m == 0 and stop < n
+        index = np.arange(start, stop + 1 if first else stop)
         if first:  # the last point too: its curvature continues the path beyond its end
-            index = np.append(index, n - 1)
+            index[-1] = n - 1
         part = self._convert(index)
         x, y = np.asarray(part.x, dtype=float), np.asarray(part.y, dtype=float)
         curvature = np.asarray(part.curvature, dtype=float)
@@ -131,17 +131,18 @@ class TrackedPath:
         self.heading += heading[fresh].tolist()
         self.curvature += curvature[fresh].tolist()
         # math.hypot and a running sum, as a point-by-point loop would compute them
-        hops = map(math.hypot, np.diff(x).tolist(), np.diff(y).tolist())
+        hops = map(math.hypot, (x[1:] - x[:-1]).tolist(), (y[1:] - y[:-1]).tolist())
         if m == 0:
             self.along += itertools.accumulate(hops, initial=0.0)
         else:
             self.along += itertools.accumulate(hops, initial=self.along[-1])
             self.along.pop(m)  # the shared point, already held
         along = np.array(self.along[start:])
+        seg_length = along[1:] - along[:-1]
         seg_curvature = 0.5 * (curvature[:-1] + curvature[1:])
         self._seg_curvature += seg_curvature.tolist()
-        self._seg_length += np.diff(along).tolist()
-        self._seg_turn += (seg_curvature * np.diff(along)).tolist()
+        self._seg_length += seg_length.tolist()
+        self._seg_turn += (seg_curvature * seg_length).tolist()
         if stop == n:
             self._last_curvature = self.curvature[-1]
         return True
@@ -157,31 +158,35 @@ class TrackedPath:
         while self.along[-1] < along and self._extend():
             pass
 
-    def _segment_param(self, i: int, px: float, py: float) -> float:
-        """Parameter of the foot of (px, py) on segment i (unclamped, 0..1 inside)."""
-        dx, dy = self.x[i + 1] - self.x[i], self.y[i + 1] - self.y[i]
-        return ((px - self.x[i]) * dx + (py - self.y[i]) * dy) / (dx * dx + dy * dy)
-
     def locate(self, px: float, py: float) -> PathPoint:
-        """Foot of (px, py), searching forward / backward from the previous foot."""
+        """Foot of (px, py), searching from the previous foot: forward while the foot lies
+        beyond the segment's end, then backward while it lies before the segment's start."""
+        x, y = self.x, self.y  # the lists themselves: _extend adds to them in place
         i = self._hint
-        t = self._segment_param(i, px, py)
-        while t > 1.0 and (i < len(self.x) - 2 or self._extend()):
-            i += 1
-            t = self._segment_param(i, px, py)
-        while t < 0.0 and i > 0:
-            i -= 1
-            t = self._segment_param(i, px, py)
+        forward = True
+        while True:  # one loop for both walks: each segment's parameter computed inline
+            x0, y0 = x[i], y[i]
+            dx, dy = x[i + 1] - x0, y[i + 1] - y0
+            t = ((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)
+            if forward and t > 1.0 and (i < len(x) - 2 or self._extend()):
+                i += 1
+            elif t < 0.0 and i > 0:
+                forward = False
+                i -= 1
+            else:
+                break
         self._hint = i
         # beyond either end the path continues as its end tangent
-        fx = self.x[i] + t * (self.x[i + 1] - self.x[i])
-        fy = self.y[i] + t * (self.y[i + 1] - self.y[i])
-        tc = min(max(t, 0.0), 1.0)
-        heading = self.heading[i] + tc * wrap_angle(self.heading[i + 1] - self.heading[i])
-        seg_heading = math.atan2(self.y[i + 1] - self.y[i], self.x[i + 1] - self.x[i])
+        fx = x0 + t * dx
+        fy = y0 + t * dy
+        tc = 0.0 if t < 0.0 else t  # min(max(t, 0.0), 1.0) as max and min decide
+        tc = 1.0 if tc > 1.0 else tc
+        h0 = self.heading[i]
+        heading = h0 + tc * wrap_angle(self.heading[i + 1] - h0)
+        seg_heading = math.atan2(dy, dx)
         error = -(px - fx) * math.sin(seg_heading) + (py - fy) * math.cos(seg_heading)
-        along = self.along[i] + t * (self.along[i + 1] - self.along[i])
-        return PathPoint(i, error, heading, along)
+        a0 = self.along[i]
+        return PathPoint(i, error, heading, a0 + t * (self.along[i + 1] - a0))
 
     def mean_curvature(self, start: int, along: float, length: float) -> float:
         """Mean curvature over ``[along, along + length]``, counted from segment ``start`` on
@@ -239,17 +244,21 @@ def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArra
     ``scipy.interpolate.CubicHermiteSpline(s, l, dl)`` (outside ``s`` the end cubics
     continue), so the result is the same to the last bit; ``s`` must increase strictly.
     """
-    h = np.diff(s)
-    if not np.all(h > 0.0):
+    h = s[1:] - s[:-1]  # np.diff, without its Python-level dispatch
+    if not (h > 0.0).all():
         raise ValueError("refined path stations s must increase strictly")
-    slope = np.diff(l) / h
-    t = (dl[:-1] + dl[1:] - 2 * slope) / h
-    c0, c1, c2, c3 = t / h, (slope - dl[:-1]) / h - t, dl[:-1], l[:-1]
-    i = np.clip(np.searchsorted(s, at, side="right") - 1, 0, len(s) - 2)
+    slope = (l[1:] - l[:-1]) / h
+    d0 = dl[:-1]
+    t = (d0 + dl[1:] - 2 * slope) / h
+    c0, c1 = t / h, (slope - d0) / h - t
+    # np.clip, without its dispatch
+    i = np.minimum(np.maximum(np.searchsorted(s, at, side="right") - 1, 0), len(s) - 2)
     u = at - s[i]
     u2 = u * u
-    value = c3[i] + c2[i] * u + c1[i] * u2 + c0[i] * (u2 * u)
-    slope_at = c2[i] + c1[i] * u * 2.0 + c0[i] * u2 * 3.0
+    # the spline's c3 and c2 are l and l' at the interval's start; each picked once
+    c0, c1, c2 = c0[i], c1[i], d0[i]
+    value = l[i] + c2 * u + c1 * u2 + c0 * (u2 * u)
+    slope_at = c2 + c1 * u * 2.0 + c0 * u2 * 3.0
     return value, slope_at
 
 
