@@ -31,6 +31,16 @@ def _built():
     assert compiled.library() is not None  # built here: the tests would not compare else
 
 
+def _same_without_kernels(monkeypatch, function, *args):
+    """``function(*args)`` gives the same arrays with the kernels and with their NumPy forms
+    (the library made unavailable)."""
+    fast = function(*args)
+    with monkeypatch.context() as m:
+        m.setattr(compiled, "library", lambda: None)
+        slow = function(*args)
+    assert all(np.array_equal(f, s) for f, s in zip(fast, slow, strict=True))
+
+
 def _situation(rng: np.random.Generator, targets: int):
     ego = EgoFrenetState(s=rng.uniform(0, 500), l=rng.uniform(-1, 7), dl=0.0, ddl=0.0,
                          speed=rng.choice([0.0, rng.uniform(1, 35)]))
@@ -89,11 +99,8 @@ def test_lane_span_and_lane_corridor_are_their_numpy_forms(monkeypatch):
         got = lane_span(stations, sample_s, lane, own, reach, max(window, reach), 3)
         want = lane_span_numpy(stations, sample_s, lane, own, reach, max(window, reach), 3)
         assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
-        fast = lane_corridor(stations, sample_s, sample_l, LANES, window, reach)
-        with monkeypatch.context() as m:
-            m.setattr(compiled, "library", lambda: None)
-            slow = lane_corridor(stations, sample_s, sample_l, LANES, window, reach)
-        assert all(np.array_equal(f, s) for f, s in zip(fast, slow, strict=True))
+        _same_without_kernels(monkeypatch, lane_corridor, stations, sample_s, sample_l, LANES,
+                              window, reach)
 
 
 def test_rate_limited_bounds_are_the_python_recurrence(monkeypatch):
@@ -104,11 +111,8 @@ def test_rate_limited_bounds_are_the_python_recurrence(monkeypatch):
         l_max = l_min + rng.uniform(0.1, 5, size=41)
         start = tuple(sorted(rng.uniform(-3, 6, size=2)))
         slope = rng.uniform(0.01, 0.3)
-        fast = rate_limited_bounds(stations, l_min, l_max, start, slope, True)
-        with monkeypatch.context() as m:
-            m.setattr(compiled, "library", lambda: None)
-            slow = rate_limited_bounds(stations, l_min, l_max, start, slope, True)
-        assert all(np.array_equal(f, s) for f, s in zip(fast, slow, strict=True))
+        _same_without_kernels(monkeypatch, rate_limited_bounds, stations, l_min, l_max, start,
+                              slope, True)
 
 
 def test_the_grid_boxes_are_their_numpy_form(monkeypatch):
