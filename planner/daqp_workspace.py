@@ -2,8 +2,8 @@
 
 DAQP's Python module (``daqp.Model``) wraps the same C functions this module calls,
 ``setup_daqp``, ``daqp_update_ldp`` and ``daqp_solve``, but at about 14 µs per update and
-solve, against 1-2 µs of solver work for the MPC's QPs, twenty times a planning cycle: it
-converts every array it is given and returns a copy of the solution and a dict. The
+solve, against about 6-7 µs of solver work for the MPC's QPs, twenty times a planning cycle:
+it converts every array it is given and returns a copy of the solution and a dict. The
 extension module exports DAQP's C API (it is the C library, compiled in), so this module
 calls it with :mod:`ctypes` on arrays it holds, and the compiled receding loop
 (``planner/csrc/receding.c``) calls the same functions on the same workspace.
@@ -92,7 +92,21 @@ def _release(work: ctypes.Array[ctypes.c_char], held: list[bool]) -> None:
         held[0] = False
 
 
-class DaqpWorkspace:
+class _Arrays:
+    """What both workspaces hold: H and A, and the arrays the caller fills before a solve
+    (``f``, ``upper``, ``lower``) or reads after it (``x``); the sense flags, all 0."""
+
+    def __init__(self, H: FloatArray, A: FloatArray, upper: FloatArray,
+                 lower: FloatArray) -> None:
+        self.H = np.ascontiguousarray(H, dtype=float)
+        self.A = np.ascontiguousarray(A, dtype=float)
+        self.f = np.zeros(H.shape[0])
+        self.upper, self.lower = upper, lower
+        self.sense = np.zeros(upper.size, dtype=np.intc)
+        self.x = np.zeros(H.shape[0])
+
+
+class DaqpWorkspace(_Arrays):
     """A DAQP workspace for ``min 1/2 x'Hx + f'x`` s.t. ``lower <= [I; A] x <= upper`` (the
     first ``n`` entries of the bounds simple bounds), with every constraint an ordinary
     inequality (sense 0).
@@ -104,13 +118,9 @@ class DaqpWorkspace:
 
     def __init__(self, H: FloatArray, A: FloatArray, upper: FloatArray,
                  lower: FloatArray) -> None:
-        n, m = H.shape[0], upper.size
-        self.H = np.ascontiguousarray(H, dtype=float)
-        self.A = np.ascontiguousarray(A, dtype=float)
-        self.f = np.zeros(n)
-        self.upper, self.lower = upper, lower
-        self.sense = np.zeros(m, dtype=np.intc)
-        self.x, self.lam = np.zeros(n), np.zeros(m)
+        super().__init__(H, A, upper, lower)
+        n, m = self.H.shape[0], upper.size
+        self.lam = np.zeros(m)
         self.problem = Problem(n, m, m - self.A.shape[0], self.H.ctypes.data, self.f.ctypes.data,
                                self.A.ctypes.data, upper.ctypes.data, lower.ctypes.data,
                                self.sense.ctypes.data, None, 0, 0)
@@ -141,18 +151,13 @@ class DaqpWorkspace:
         return self.result.exitflag, self.result.iter
 
 
-class ModelWorkspace:
+class ModelWorkspace(_Arrays):
     """:class:`DaqpWorkspace`'s solves through DAQP's Python module (``daqp.Model``), where
     the C API cannot be reached: the same arrays, set-up and solves."""
 
     def __init__(self, H: FloatArray, A: FloatArray, upper: FloatArray,
                  lower: FloatArray) -> None:
-        self.H = np.ascontiguousarray(H, dtype=float)
-        self.A = np.ascontiguousarray(A, dtype=float)
-        self.f = np.zeros(H.shape[0])
-        self.upper, self.lower = upper, lower
-        self.sense = np.zeros(upper.size, dtype=np.intc)
-        self.x = np.zeros(H.shape[0])
+        super().__init__(H, A, upper, lower)
         self._model = daqp.Model()
 
     def set_up(self) -> int:

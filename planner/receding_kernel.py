@@ -110,6 +110,12 @@ def numpy_dgemv(shapes: tuple[tuple[int, int], ...]) -> int | None:
     return None
 
 
+def _plain(arrays: tuple[FloatArray, ...]) -> bool:
+    """Are all ``arrays`` C-contiguous float64 (what the kernel reads without copies, and
+    what NumPy passes to its BLAS as the kernel does)?"""
+    return all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrays)
+
+
 class RecedingKernel:
     """The compiled steps for one condensed MPC (A, B, Fx, Mx) and one DAQP workspace whose
     rows are the rows of that MPC's M."""
@@ -144,7 +150,7 @@ class RecedingKernel:
         holds x_first and gets the next states, ``inputs`` (N,) the inputs; ``lower`` /
         ``upper`` (N, rows) the bounds before the shift, ``f_ref`` (N, N)."""
         arrays = (states, inputs, lower, upper, f_ref)
-        if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrays):
+        if not _plain(arrays):
             raise ValueError("the receding kernel needs C-contiguous float64 arrays")
         stop = self._steps(self._ref, first, *map(address, arrays),
                            self._out_iterations, self._out_why)
@@ -158,7 +164,7 @@ def make_kernel(workspace: DaqpWorkspace | ModelWorkspace,
     float64 (NumPy might then call its BLAS another way)."""
     if not isinstance(workspace, DaqpWorkspace):  # DAQP's C API not reachable
         return None
-    if not all(m.flags.c_contiguous and m.dtype == np.float64 for m in mats):
+    if not _plain(mats):
         return None
     lib = compiled.library()
     dgemv = numpy_dgemv(tuple(m.shape for m in mats if m.ndim == 2)) if lib else None
