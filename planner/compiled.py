@@ -16,7 +16,10 @@ multiply-add), so both give the same bits, which the tests check. The kernels:
 * ``receding.c``: the receding horizon's regular steps (:mod:`planner.receding_kernel`),
   which calls two libraries the process has loaded, through pointers it is given: NumPy's
   own BLAS for the matrix-vector products (the bits of ``ndarray.dot``, which uses fused
-  multiply-adds) and DAQP's C API (:mod:`planner.daqp_workspace`).
+  multiply-adds) and DAQP's C API (:mod:`planner.daqp_workspace`);
+* ``resample.c``: the refined path resampled for the driver
+  (:func:`testbench.tracked_path.resampled_frenet`), which the closed loop does every
+  planning cycle.
 
 Where the library cannot be built (no gcc, not Linux), :func:`library` warns once and returns
 None, and the callers use the NumPy form: same results, slower.
@@ -132,6 +135,8 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     lib.grid_boxes.restype = None
     lib.grid_occupied.argtypes = (i64, i64, ptr, dbl, i64, ptr, ptr, ptr)
     lib.grid_occupied.restype = None
+    lib.resample_path.argtypes = (i64, ptr, ptr, ptr, ptr, i64, i64, dbl, ptr, ptr, ptr, ptr)
+    lib.resample_path.restype = ctypes.c_int
     return lib
 
 

@@ -10,6 +10,7 @@ The records are frozen; arrays inside them are treated as read-only by every con
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from enum import StrEnum
@@ -35,15 +36,22 @@ class PlannerInputError(ValueError):
     """A planner input is malformed (NaN, negative size, ...). The message names the field."""
 
 
+@functools.cache
+def _checked_fields(kind: type, names: tuple[str, ...] | None) -> tuple[str, ...]:
+    """The fields of ``kind`` that :func:`_require_finite` checks, in field order (read once
+    per record type: ``dataclasses.fields`` costs more than the check, and the closed loop
+    makes several records a planning cycle)."""
+    return tuple(f.name for f in fields(kind) if names is None or f.name in names)
+
+
 def _require_finite(record: object, names: tuple[str, ...] | None = None) -> None:
-    """Raise :class:`PlannerInputError` naming the first non-finite float field of ``record``."""
-    kind = type(record).__name__
-    for f in fields(record):  # type: ignore[arg-type]
-        if names is not None and f.name not in names:
-            continue
-        value = getattr(record, f.name)
+    """Raise :class:`PlannerInputError` naming the first non-finite float field of ``record``
+    (of the fields ``names``, or of all)."""
+    for name in _checked_fields(type(record), names):
+        value = getattr(record, name)
         if isinstance(value, float | int) and not math.isfinite(value):
-            raise PlannerInputError(f"{kind}.{f.name} is {value!r}; expected a finite number")
+            raise PlannerInputError(f"{type(record).__name__}.{name} is {value!r}; expected a "
+                                    "finite number")
 
 
 @dataclass(frozen=True)
@@ -262,7 +270,7 @@ class ReferenceCurvature:
                 f"ReferenceCurvature: s {self.s.shape} and kappa {self.kappa.shape} must be "
                 "non-empty and of the same shape"
             )
-        if not (np.all(np.isfinite(self.s)) and np.all(np.isfinite(self.kappa))):
+        if not (np.isfinite(self.s).all() and np.isfinite(self.kappa).all()):
             raise PlannerInputError("ReferenceCurvature: s and kappa must be finite")
 
     def at(self, s: FloatArray) -> FloatArray:

@@ -316,6 +316,11 @@ class Road:
         ``kappa`` to the last bit (``k0 + sharpness * u`` on a segment, 0 on the straight
         tangents beyond either end), without the positions and headings."""
         s = np.asarray(s, dtype=float)
+        if s.size and (lo := float(s.min())) >= 0.0 and (hi := float(s.max())) <= self.length:
+            first = self._piece_index(lo)
+            if first == self._piece_index(hi):  # every station on one segment: no gathers
+                seg = self.segments[first]
+                return seg.k0 + seg.sharpness * (s - self._starts[first])
         idx = self._piece_indices(s)
         u = s - self._piece_start[idx]
         tangent = ((idx == 0) & (u < 0.0)) | (idx == len(self.segments))

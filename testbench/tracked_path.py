@@ -27,6 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner import compiled
+from planner.compiled import address
 from planner.records import FloatArray, RefinedPath
 from testbench.road import CartesianPath, Road
 
@@ -262,20 +264,51 @@ def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArra
     return value, slope_at
 
 
-def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPath:
-    """The refined ``path`` resampled every ``resolution`` metres, extended by
-    :data:`PATH_EXTENSION` at its end offset, in the world frame."""
+def resampled_frenet_numpy(path: RefinedPath, n: int, n_ext: int, resolution: float
+                           ) -> FloatArray:
+    """The (4, n + n_ext) stations, l, l' and l'' the driver follows (:func:`tracked_path`):
+    ``path`` sampled at ``numpy.linspace(s[0], s[-1], n)`` (l and l' by
+    :func:`hermite_resample`, l'' linearly), then ``n_ext`` stations every ``resolution``
+    metres beyond its end at its last l, with l' = l'' = 0."""
     s0, s1 = float(path.s[0]), float(path.s[-1])
-    n = max(2, math.ceil((s1 - s0) / resolution) + 1)
     s = np.linspace(s0, s1, n)
     if len(path.s) >= 2:
         l, dl = hermite_resample(path.s, path.l, path.dl, s)
         ddl = np.interp(s, path.s, path.ddl)
     else:
         l, dl, ddl = np.full(n, path.l[0]), np.zeros(n), np.zeros(n)
-    n_ext = math.ceil(PATH_EXTENSION / resolution)
     ext = s1 + np.arange(1, n_ext + 1) * resolution
-    frenet = (np.concatenate([s, ext]), np.concatenate([l, np.full(n_ext, l[-1])]),
-              np.concatenate([dl, np.zeros(n_ext)]), np.concatenate([ddl, np.zeros(n_ext)]))
+    return np.array([np.concatenate([s, ext]), np.concatenate([l, np.full(n_ext, l[-1])]),
+                     np.concatenate([dl, np.zeros(n_ext)]),
+                     np.concatenate([ddl, np.zeros(n_ext)])])
+
+
+def resampled_frenet(path: RefinedPath, n: int, n_ext: int, resolution: float) -> FloatArray:
+    """:func:`resampled_frenet_numpy`, compiled where the kernels are built
+    (:mod:`planner.compiled`; the same bits): some 25 NumPy calls every planning cycle in
+    one."""
+    lib = compiled.library()
+    m = len(path.s)
+    if lib is None or m < 2:
+        return resampled_frenet_numpy(path, n, n_ext, resolution)
+    s, l, dl, ddl = (np.ascontiguousarray(a, dtype=float)
+                     for a in (path.s, path.l, path.dl, path.ddl))
+    out = np.empty((4, n + n_ext))
+    if lib.resample_path(m, address(s), address(l), address(dl), address(ddl), n, n_ext,
+                         resolution, address(out[0]), address(out[1]), address(out[2]),
+                         address(out[3])) != 0:
+        raise ValueError("refined path stations s must increase strictly")
+    return out
+
+
+def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPath:
+    """The refined ``path`` resampled every ``resolution`` metres, extended by
+    :data:`PATH_EXTENSION` at its end offset, in the world frame."""
+    s0, s1 = float(path.s[0]), float(path.s[-1])
+    n = max(2, math.ceil((s1 - s0) / resolution) + 1)
+    n_ext = math.ceil(PATH_EXTENSION / resolution)
+    frenet = resampled_frenet(path, n, n_ext, resolution)
+    s, l, dl, ddl = frenet[0], frenet[1], frenet[2], frenet[3]
     return TrackedPath.converted(
-        n + n_ext, lambda index: road.path_to_cartesian(*(a[index] for a in frenet)), CHUNK)
+        n + n_ext, lambda index: road.path_to_cartesian(s[index], l[index], dl[index],
+                                                        ddl[index]), CHUNK)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicHermiteSpline
 
+from planner import compiled
 from planner.records import RefinedPath
 from testbench.road import CartesianPath, Road, Segment
 from testbench.tracked_path import (
@@ -18,6 +19,8 @@ from testbench.tracked_path import (
     PATH_EXTENSION,
     TrackedPath,
     hermite_resample,
+    resampled_frenet,
+    resampled_frenet_numpy,
     tracked_path,
 )
 
@@ -150,6 +153,44 @@ def test_hermite_resample_reproduces_a_cubic():
     assert slope == pytest.approx([-0.25, 11.0, 17.75], abs=1e-12)
     with pytest.raises(ValueError, match="increase strictly"):
         hermite_resample(np.array([0.0, 1.0, 1.0]), s, s, s)
+
+
+def test_resampling_kernel_gives_the_numpy_forms_bits():
+    """planner/csrc/resample.c against :func:`resampled_frenet_numpy` on random paths: uneven
+    steps, stations on the samples (rounded to the spacing: the interpolation's node case),
+    every extension length, and l'' with NaN-free steep steps."""
+    assert compiled.library() is not None  # built here: the test would not compare else
+    rng = np.random.default_rng(11)
+    for trial in range(400):
+        m = int(rng.integers(2, 30))
+        s = np.cumsum(rng.uniform(0.05, 12.0, m)) + rng.uniform(-50.0, 2000.0)
+        resolution = float(rng.choice([0.5, 0.25, 1.0, 0.37]))
+        if trial % 3 == 0:  # every station on a sample of the grid
+            s = np.unique(np.round(s / resolution) * resolution)
+            if s.size < 2:
+                continue
+        m = s.size
+        path = RefinedPath(s=s, l=rng.normal(0.0, 2.0, m), dl=rng.normal(0.0, 0.1, m),
+                           ddl=rng.normal(0.0, 0.01, m) * 10.0 ** rng.uniform(-3, 3, m),
+                           dddl=np.zeros(m))
+        n = max(2, math.ceil((s[-1] - s[0]) / resolution) + 1)
+        n_ext = int(rng.integers(0, 130))
+        fast = resampled_frenet(path, n, n_ext, resolution)
+        slow = resampled_frenet_numpy(path, n, n_ext, resolution)
+        assert fast.shape == (4, n + n_ext)
+        assert fast.tobytes() == slow.tobytes()
+
+
+def test_resampling_checks_the_stations_and_takes_a_one_station_path():
+    s = np.array([0.0, 5.0, 5.0, 9.0])
+    flat = RefinedPath(s=s, l=np.ones(4), dl=np.zeros(4), ddl=np.zeros(4), dddl=np.zeros(4))
+    for resample in (resampled_frenet, resampled_frenet_numpy):
+        with pytest.raises(ValueError, match="increase strictly"):
+            resample(flat, 19, 4, 0.5)
+    one = RefinedPath(s=np.array([3.0]), l=np.array([1.5]), dl=np.zeros(1), ddl=np.zeros(1),
+                      dddl=np.zeros(1))
+    out = resampled_frenet(one, 2, 3, 0.5)
+    assert out.tolist() == [[3.0, 3.0, 3.5, 4.0, 4.5], [1.5] * 5, [0.0] * 5, [0.0] * 5]
 
 
 def test_tracked_path_is_resampled_and_extended_at_the_end_offset():
