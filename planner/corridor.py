@@ -271,9 +271,9 @@ def shaping_starts(
     shape = continued.shape if continued is not None else None
     if continued is None or shape is None or not continued.s[0] <= s0 <= continued.s[-1]:
         return footprint, (lo, hi)
-    k = min(int(np.searchsorted(continued.s, s0, side="right")) - 1, continued.s.size - 2)
-    w = (s0 - float(continued.s[k])) / float(continued.s[k + 1] - continued.s[k])
-    prev = [float(b[k] + w * (b[k + 1] - b[k])) for b in
+    k = min(int(continued.s.searchsorted(s0, side="right")) - 1, continued.s.size - 2)
+    w = (s0 - continued.s.item(k)) / (continued.s.item(k + 1) - continued.s.item(k))
+    prev = [b.item(k) + w * (b.item(k + 1) - b.item(k)) for b in
             (shape.ref_min, shape.ref_max, shape.l_min, shape.l_max)]
     return (prev[0], prev[1]), (min(prev[2], footprint[0]), max(prev[3], footprint[1]))
 

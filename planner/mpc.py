@@ -174,13 +174,20 @@ class RowStations:
     """Which corridor station bounds each row of each receding solve, for a corridor of
     ``size`` stations: ``front`` / ``rear`` (N, N) from :func:`influence_indices` (solve k,
     step i), ``station`` (N, N) = k + i (the curvature rows), ``rate`` (2N,) eq. 28's
-    Δ_max per rate row."""
+    Δ_max per rate row.
+
+    ``gather`` (N, 6N) places every row bound of every solve in one take from the source
+    vector :func:`horizon_bounds` lays out: the corridor bound at the ``size`` stations, the
+    l'' bound at the same stations, the 2N rate bounds, then the consistency band at the
+    2N - 1 stations 1 .. 2N - 1 that the solves' l rows reach (solve k's step j reaches
+    station k + j + 1)."""
 
     size: int
     front: np.ndarray
     rear: np.ndarray
     station: np.ndarray
     rate: FloatArray
+    gather: np.ndarray
 
 
 def row_stations(config: MpcConfig, geometry: EgoGeometry, ds: float, size: int) -> RowStations:
@@ -189,7 +196,14 @@ def row_stations(config: MpcConfig, geometry: EgoGeometry, ds: float, size: int)
     k = np.arange(n)[:, None]
     front, rear = influence_indices(n, ds, geometry.d_front, geometry.d_rear, k, size - 1)
     rate = np.tile([config.delta_dl_max, config.delta_ddl_max], n)
-    return RowStations(size, front, rear, k + np.arange(1, n + 1), rate)
+    station = k + np.arange(1, n + 1)
+    gather = np.empty((n, _ROW_BLOCKS * n), dtype=np.intp)
+    gather[:, 0 : 2 * n : 2] = front
+    gather[:, 1 : 2 * n : 2] = rear
+    gather[:, 4 * n : 5 * n] = size + station
+    gather[:, 2 * n : 4 * n] = 2 * size + np.arange(2 * n)
+    gather[:, 5 * n :] = 2 * size + 2 * n + station - 1
+    return RowStations(size, front, rear, station, rate, gather)
 
 
 @dataclass(frozen=True, eq=False)
@@ -290,29 +304,27 @@ def horizon_bounds(
         raise PlannerInputError(
             f"corridor has {corridor.s.size} stations; the receding horizon needs >= {2 * n + 1}"
         )
+    if not ddl_bounds[0].size == ddl_bounds[1].size == corridor.s.size:
+        raise PlannerInputError(
+            f"l'' bounds at {ddl_bounds[0].size} / {ddl_bounds[1].size} stations; expected the "
+            f"corridor's {corridor.s.size}"
+        )
     rows = mpc.rows
     if rows.size != corridor.s.size:
         rows = row_stations(mpc.config, mpc.geometry, mpc.ds, corridor.s.size)
     half = 0.5 * mpc.geometry.width
-    lower = np.full((n, _ROW_BLOCKS * n), -np.inf)
-    upper = np.full((n, _ROW_BLOCKS * n), np.inf)
-    lower[:, 0 : 2 * n : 2] = corridor.l_min[rows.front] + half
-    upper[:, 0 : 2 * n : 2] = corridor.l_max[rows.front] - half
-    lower[:, 1 : 2 * n : 2] = corridor.l_min[rows.rear] + half
-    upper[:, 1 : 2 * n : 2] = corridor.l_max[rows.rear] - half
-    lower[:, 2 * n : 4 * n] = -rows.rate
-    upper[:, 2 * n : 4 * n] = rows.rate
-    lower[:, 4 * n : 5 * n] = ddl_bounds[0][rows.station]
-    upper[:, 4 * n : 5 * n] = ddl_bounds[1][rows.station]
+    # solve k's step j reaches station k + j + 1, which the band holds while k + j < m
+    band_lower = np.full(2 * n - 1, -np.inf)
+    band_upper = np.full(2 * n - 1, np.inf)
     if band is not None:
-        # solve k's step j reaches station k + j + 1, which the band holds while k + j < m
         m = min(band.size, n)
-        held = rows.station - 1
-        inside = held < m
-        lower[:, 5 * n :][inside] = (band[:m] - band_width)[held[inside]]
-        upper[:, 5 * n :][inside] = (band[:m] + band_width)[held[inside]]
+        band_lower[:m] = band[:m] - band_width
+        band_upper[:m] = band[:m] + band_width
+    lower = np.concatenate([corridor.l_min + half, ddl_bounds[0], -rows.rate, band_lower])
+    upper = np.concatenate([corridor.l_max - half, ddl_bounds[1], rows.rate, band_upper])
     centre = smoothed_reference(corridor.reference(), mpc.config.reference_window)
-    return HorizonBounds(lower=lower, upper=upper, l_ref=centre[rows.station])
+    return HorizonBounds(lower=lower[rows.gather], upper=upper[rows.gather],
+                         l_ref=centre[rows.station])
 
 
 def smoothed_reference(centre: FloatArray, window: int) -> FloatArray:

@@ -62,10 +62,16 @@ def advanced(x: tuple[float, float, float] | tuple[FloatArray, FloatArray, Float
     result then has shape (3, ...))."""
     l, dl, ddl = x
     return np.array([
-        l + sigma * (dl + sigma * (0.5 * ddl + sigma * u / 6.0)),
+        _carried_l(l, dl, ddl, u, sigma),
         dl + sigma * (ddl + 0.5 * sigma * u),
         ddl + sigma * u,
     ])
+
+
+def _carried_l(l: float | FloatArray, dl: float | FloatArray, ddl: float | FloatArray,
+               u: float | FloatArray, sigma: float | FloatArray) -> float | FloatArray:
+    """The first row of :func:`advanced`: l carried ``sigma`` metres at constant l''' ``u``."""
+    return l + sigma * (dl + sigma * (0.5 * ddl + sigma * u / 6.0))
 
 
 def path_state(path: RefinedPath, s: float) -> FloatArray | None:
@@ -73,9 +79,9 @@ def path_state(path: RefinedPath, s: float) -> FloatArray | None:
     station before ``s``), or None when ``s`` lies outside the path."""
     if path.s.size < 2 or not path.s[0] <= s <= path.s[-1]:
         return None
-    k = min(int(np.searchsorted(path.s, s, side="right")) - 1, path.s.size - 2)
-    x = (float(path.l[k]), float(path.dl[k]), float(path.ddl[k]))
-    return advanced(x, float(path.dddl[k]), s - float(path.s[k]))
+    k = min(int(path.s.searchsorted(s, side="right")) - 1, path.s.size - 2)
+    x = (path.l.item(k), path.dl.item(k), path.ddl.item(k))
+    return advanced(x, path.dddl.item(k), s - path.s.item(k))
 
 
 def start_state(ego: EgoFrenetState, previous: Plan | None, config: StitchConfig) -> StartState:
@@ -125,9 +131,9 @@ def anchored_start(
 def path_l(path: RefinedPath, s: FloatArray) -> FloatArray:
     """l of ``path`` at stations ``s`` (vectorised :func:`path_state`: :func:`advanced` over
     the partial step from the station before each), NaN outside the path."""
-    k = np.clip(np.searchsorted(path.s, s, side="right") - 1, 0, path.s.size - 2)
-    x = (path.l[k], path.dl[k], path.ddl[k])
-    l = advanced(x, path.dddl[k], s - path.s[k])[0]
+    # np.clip, without its dispatch; only the l row of advanced
+    k = np.minimum(np.maximum(path.s.searchsorted(s, side="right") - 1, 0), path.s.size - 2)
+    l = _carried_l(path.l[k], path.dl[k], path.ddl[k], path.dddl[k], s - path.s[k])
     return np.where((s >= path.s[0]) & (s <= path.s[-1]), l, np.nan)
 
 

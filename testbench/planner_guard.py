@@ -76,7 +76,7 @@ def plan_problem(plan: object, inp: PlanningInput, tolerance: float) -> str | No
                 bad = int(np.argmin(np.isfinite(a)))
                 return f"path.{name} holds a non-finite value at station {bad}"
     s, l = arrays[0], arrays[1]
-    if not (np.diff(s) > 0.0).all():
+    if not (s[1:] > s[:-1]).all():  # np.diff(s) > 0, without its dispatch
         return "path.s is not strictly increasing"
     ego = inp.ego
     if not (s[0] <= ego.s + tolerance and s[-1] > ego.s):

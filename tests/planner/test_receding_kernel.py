@@ -5,6 +5,7 @@ the workspace against ``daqp.Model``, NumPy's BLAS as the kernel calls it agains
 from __future__ import annotations
 
 import ctypes
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -16,7 +17,7 @@ from planner.mpc import condense, horizon_bounds, receding_horizon
 from planner.proposed import ProposedPlanner
 from planner.qp import DaqpBackend
 from planner.receding_kernel import DGEMV_SYMBOL, dgemv_matches_numpy, numpy_dgemv
-from planner.records import Corridor
+from planner.records import Corridor, PlannerInputError
 from testbench.bench_planner import scenario1_situations
 
 MPC = condense(MpcConfig(), EgoGeometry(), 5.0)
@@ -195,6 +196,38 @@ def test_the_band_rows_are_the_band_per_solve(m):
         upper[k, : min(m, N) - k] = band[k:min(m, N)] + 0.3
     assert np.array_equal(bounds.lower[:, 5 * N :], lower)
     assert np.array_equal(bounds.upper[:, 5 * N :], upper)
+
+
+@pytest.mark.parametrize("extra", [0, 7])
+def test_every_row_block_holds_its_bound(extra):
+    """The rows of solve k, block by block as the module docstring of planner.mpc lays them
+    out (front and rear corners interleaved, then the rates, l'' at station k + i, and the
+    band), for the corridor of the condensed structure and a longer one (its rows built
+    anew); l'' bounds at other than the corridor's stations are refused."""
+    rng = np.random.default_rng(extra)
+    corridor = _corridor(rng, 5.0, 2 * N + 1 + extra)
+    size = corridor.s.size
+    ddl = (rng.normal(size=size) - 2.0, rng.normal(size=size) + 2.0)
+    bounds = horizon_bounds(MPC, corridor, ddl)
+    half = 0.5 * MPC.geometry.width
+    d_front, d_rear = (math.ceil(d / MPC.ds) for d in (MPC.geometry.d_front, MPC.geometry.d_rear))
+    for k in range(N):
+        for i in range(N):
+            front = min(k + i + 1 + d_front, size - 1)
+            rear = max(k + i + 1 - d_rear, 1)
+            assert bounds.lower[k, 2 * i] == corridor.l_min[front] + half
+            assert bounds.upper[k, 2 * i] == corridor.l_max[front] - half
+            assert bounds.lower[k, 2 * i + 1] == corridor.l_min[rear] + half
+            assert bounds.upper[k, 2 * i + 1] == corridor.l_max[rear] - half
+            assert bounds.lower[k, 4 * N + i] == ddl[0][k + i + 1]
+            assert bounds.upper[k, 4 * N + i] == ddl[1][k + i + 1]
+        rates = np.tile([MPC.config.delta_dl_max, MPC.config.delta_ddl_max], N)
+        assert np.array_equal(bounds.lower[k, 2 * N : 4 * N], -rates)
+        assert np.array_equal(bounds.upper[k, 2 * N : 4 * N], rates)
+        assert np.all(bounds.lower[k, 5 * N :] == -np.inf)
+        assert np.all(bounds.upper[k, 5 * N :] == np.inf)
+    with pytest.raises(PlannerInputError, match="l'' bounds at"):
+        horizon_bounds(MPC, corridor, (ddl[0][:-1], ddl[1][:-1]))
 
 
 def test_another_daqp_version_is_solved_through_its_python_module(monkeypatch):
