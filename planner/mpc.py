@@ -172,19 +172,17 @@ def b_sub(l_min_f: float, l_max_f: float, l_min_b: float, l_max_b: float, w: flo
 @dataclass(frozen=True, eq=False)
 class RowStations:
     """Which corridor station bounds each row of each receding solve, for a corridor of
-    ``size`` stations: ``front`` / ``rear`` (N, N) from :func:`influence_indices` (solve k,
-    step i), ``station`` (N, N) = k + i (the curvature rows), ``rate`` (2N,) eq. 28's
-    Δ_max per rate row.
+    ``size`` stations: ``station`` (N, N) = k + i, the station that solve k's step i
+    reaches (its l'' row and its reference); ``rate`` (2N,) eq. 28's Δ_max per rate row.
 
     ``gather`` (N, 6N) places every row bound of every solve in one take from the source
-    vector :func:`horizon_bounds` lays out: the corridor bound at the ``size`` stations, the
-    l'' bound at the same stations, the 2N rate bounds, then the consistency band at the
-    2N - 1 stations 1 .. 2N - 1 that the solves' l rows reach (solve k's step j reaches
-    station k + j + 1)."""
+    vector :func:`horizon_bounds` lays out: the corridor bound at the ``size`` stations (the
+    front and rear corner rows at the stations of :func:`influence_indices`), the l'' bound
+    at the same stations, the 2N rate bounds, then the consistency band at the 2N - 1
+    stations 1 .. 2N - 1 that the solves' l rows reach (solve k's step j reaches station
+    k + j + 1)."""
 
     size: int
-    front: np.ndarray
-    rear: np.ndarray
     station: np.ndarray
     rate: FloatArray
     gather: np.ndarray
@@ -200,10 +198,10 @@ def row_stations(config: MpcConfig, geometry: EgoGeometry, ds: float, size: int)
     gather = np.empty((n, _ROW_BLOCKS * n), dtype=np.intp)
     gather[:, 0 : 2 * n : 2] = front
     gather[:, 1 : 2 * n : 2] = rear
-    gather[:, 4 * n : 5 * n] = size + station
     gather[:, 2 * n : 4 * n] = 2 * size + np.arange(2 * n)
+    gather[:, 4 * n : 5 * n] = size + station
     gather[:, 5 * n :] = 2 * size + 2 * n + station - 1
-    return RowStations(size, front, rear, station, rate, gather)
+    return RowStations(size, station, rate, gather)
 
 
 @dataclass(frozen=True, eq=False)
