@@ -308,7 +308,7 @@ def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPat
     n = max(2, math.ceil((s1 - s0) / resolution) + 1)
     n_ext = math.ceil(PATH_EXTENSION / resolution)
     frenet = resampled_frenet(path, n, n_ext, resolution)
-    s, l, dl, ddl = frenet[0], frenet[1], frenet[2], frenet[3]
+    s, l, dl, ddl = frenet
     return TrackedPath.converted(
         n + n_ext, lambda index: road.path_to_cartesian(s[index], l[index], dl[index],
                                                         ddl[index]), CHUNK)

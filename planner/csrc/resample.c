@@ -12,16 +12,6 @@
  */
 #include <stdint.h>
 
-/* The interval of a Hermite sample: numpy.searchsorted(s, at, side="right") - 1, clipped
- * to 0 .. m - 2 (the last searched interval is the start for the next, larger station). */
-static int64_t hermite_interval(int64_t m, const double *s, double at, int64_t from)
-{
-    int64_t i = from;
-    while (i + 1 < m - 1 && s[i + 1] <= at)
-        ++i;
-    return i;
-}
-
 /* numpy.interp(at, s, f) for s[0] <= at <= s[m - 1] and finite f (the planner guard's
  * check): the slope of the interval times the distance from its start plus f there, f at
  * the last node. (NumPy's special cases, f at any node and a retry from the other end when
@@ -48,12 +38,15 @@ int resample_path(int64_t m, const double *s, const double *l, const double *dl,
             return -1;
     double s0 = s[0], s1 = s[m - 1];
     double step = (s1 - s0) / (double)(n - 1);
-    int64_t i = 0; /* Hermite interval */
-    int64_t j = 0; /* interpolation interval: s[j] <= at < s[j + 1], or m - 1 */
+    int64_t j = 0; /* s[j] <= at < s[j + 1], or m - 1: the last searched is the next start */
     for (int64_t k = 0; k < n; ++k) {
         double at = k == n - 1 ? s1 : (double)k * step + s0;
         out_s[k] = at;
-        i = hermite_interval(m, s, at, i);
+        while (j < m - 1 && s[j + 1] <= at)
+            ++j;
+        /* the Hermite interval: numpy.searchsorted(s, at, side="right") - 1, clipped to
+         * 0 .. m - 2 */
+        int64_t i = j < m - 1 ? j : m - 2;
         double h = s[i + 1] - s[i];
         double slope = (l[i + 1] - l[i]) / h;
         double d0 = dl[i];
@@ -63,8 +56,6 @@ int resample_path(int64_t m, const double *s, const double *l, const double *dl,
         double u2 = u * u;
         out_l[k] = l[i] + d0 * u + c1 * u2 + c0 * (u2 * u);
         out_dl[k] = d0 + c1 * u * 2.0 + c0 * u2 * 3.0;
-        while (j < m - 1 && s[j + 1] <= at)
-            ++j;
         out_ddl[k] = interp_at(m, s, ddl, at, j);
     }
     double l_end = out_l[n - 1];
