@@ -2,8 +2,10 @@
 
 The model description is read once, value references are resolved once, and each
 :meth:`FmuVehicle.step` makes one ``fmi2SetReal`` (all inputs), one ``fmi2DoStep`` (the FMU
-takes its own internal substeps) and one ``fmi2GetReal`` (all outputs). The calls go through
-FMPy's checked FMI functions (status checks and call logging as ever) with ctypes arrays made
+takes its own internal substeps) and one ``fmi2GetReal`` (all outputs). FMPy loads,
+instantiates, initialises and frees the FMU; the three calls of a step go straight to the C
+functions FMPy has loaded and typed (``FMU2Slave.dll``, the instance never has an FMI call
+logger), with the status checked here as FMPy's wrapper checks it and ctypes arrays made
 once, not per step, as FMPy's list-based ``setReal`` / ``getReal`` convenience methods do.
 Signal names and units are converted by an :class:`vehicle.fmu_map.FmuMapping`.
 """
@@ -27,6 +29,7 @@ from fmpy.fmi2 import (
     fmi2Real,
     fmi2True,
     fmi2ValueReference,
+    fmi2Warning,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -96,6 +99,10 @@ class FmuVehicle:
             instanceName="vehicle",
         )
         self._slave.instantiate(callbacks=self._callbacks)
+        # a step's three FMI calls: the C functions as FMPy typed them, without its wrapper
+        dll = self._slave.dll
+        self._set_real, self._do_step, self._get_real = (
+            dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal)
         self._initialized = False
         self.t = 0.0
 
@@ -112,8 +119,8 @@ class FmuVehicle:
         addLoggerProxy(byref(cb))
         return cb
 
-    def _error(self, what: str, exc: FMICallException) -> VehicleModelError:
-        status = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
+    def _error(self, what: str, code: int) -> VehicleModelError:
+        status = _STATUS[code] if 0 <= code < len(_STATUS) else str(code)
         detail = f"; FMU log: {self.log[-1]}" if self.log else ""
         return VehicleModelError(f"FMU {self.path.name}: {what} returned fmi2{status.title()} "
                                  f"at t = {self.t:.3f} s{detail}")  # fmt: skip
@@ -135,7 +142,7 @@ class FmuVehicle:
             s.setReal(refs, vals)
             s.exitInitializationMode()
         except FMICallException as exc:
-            raise self._error(f"initialisation ({exc.function})", exc) from exc
+            raise self._error(f"initialisation ({exc.function})", exc.status) from exc
         self._initialized = True
         return VehicleOutputs(*self._output_values())
 
@@ -151,12 +158,13 @@ class FmuVehicle:
         values[0] = s0 * steer + o0
         values[1] = s1 * inputs.accel_pedal + o1
         values[2] = s2 * inputs.brake_pedal + o2
-        slave = self._slave
-        try:
-            slave.fmi2SetReal(slave.component, self._in_vr, len(values), values)
-            slave.fmi2DoStep(slave.component, self.t, t_end - self.t, fmi2True)
-        except FMICallException as exc:
-            raise self._error(exc.function, exc) from exc
+        component = self._slave.component
+        status = self._set_real(component, self._in_vr, len(values), values)
+        if status > fmi2Warning:
+            raise self._error("fmi2SetReal", status)
+        status = self._do_step(component, self.t, t_end - self.t, fmi2True)
+        if status > fmi2Warning:
+            raise self._error("fmi2DoStep", status)
         self.t = t_end
         values = self._output_values()
         out = VehicleOutputs(*values)
@@ -168,11 +176,10 @@ class FmuVehicle:
 
     def _output_values(self) -> list[float]:
         """All outputs, converted to the testbench's names' units."""
-        slave, raw = self._slave, self._out_values
-        try:
-            slave.fmi2GetReal(slave.component, self._out_vr, len(raw), raw)
-        except FMICallException as exc:
-            raise self._error(exc.function, exc) from exc
+        raw = self._out_values
+        status = self._get_real(self._slave.component, self._out_vr, len(raw), raw)
+        if status > fmi2Warning:
+            raise self._error("fmi2GetReal", status)
         # SignalMap.apply (scale * value + offset), inlined
         return list(map(operator.add, map(operator.mul, self._out_scales, raw[:]),
                         self._out_offsets))
