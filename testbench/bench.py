@@ -26,7 +26,10 @@ machine an estimate of the idle real-time factor, since the loop runs on one cor
 ``settings.reference_loop_start_s`` / ``reference_loop_end_s`` time a fixed pure-Python loop
 (:func:`reference_loop_s`) before and after the rest: the pace of a shared machine moves by
 a factor of two to four from day to day, and these say at which pace the figures were taken.
-Nothing here is asserted.
+Each run is kept as its timings alone (:class:`RunTiming`): a run's full result holds some
+ten thousand objects, which every later run's full garbage collections would traverse, so
+the later runs would be measured slower than a run in a fresh process. Nothing here is
+asserted.
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ from testbench.bench_planner import (
     with_traffic,
 )
 from testbench.bench_startup import measure_startup
-from testbench.cosim import CoSimulation, SimResult
+from testbench.cosim import CoSimulation
 from testbench.driver import CONTROLLERS
 from testbench.planners import SHIPPED
 from testbench.run import make_planner
@@ -107,14 +110,27 @@ def _ratios(baseline: dict[str, Any], proposed: dict[str, Any]) -> dict[str, flo
     }
 
 
-def _simulate(name: str, vehicle_kind: str, controller: str) -> SimResult:
+@dataclass(frozen=True)
+class RunTiming:
+    """What the bench keeps of one closed-loop run (module docstring)."""
+
+    status: str
+    sim_time: float  # [s] simulated
+    wall_time: float  # [s] the loop
+    cpu_time: float  # [s] the loop
+    plan_time: float  # [s] wall time of the planning cycles
+
+
+def _simulate(name: str, vehicle_kind: str, controller: str) -> RunTiming:
     sc = scenarios.load(name)
     vehicle = make_vehicle(vehicle_kind)
     planner, _ = make_planner("proposed", sc, vehicle.geometry)
     try:
-        return CoSimulation(sc, planner, vehicle, controller).run()
+        result = CoSimulation(sc, planner, vehicle, controller).run()
     finally:
         vehicle.close()
+    return RunTiming(result.status, result.sim_time, result.wall_time, result.cpu_time,
+                     sum(c.wall for c in result.cycles))
 
 
 def _vehicle_rate(name: str, vehicle_kind: str) -> float:
@@ -126,10 +142,10 @@ def _vehicle_rate(name: str, vehicle_kind: str) -> float:
         vehicle.close()
 
 
-def _summary(results: list[SimResult]) -> dict[str, Any]:
+def _summary(results: list[RunTiming]) -> dict[str, Any]:
     """Medians over repeated runs of one scenario, vehicle and driver."""
     walls = [r.wall_time for r in results]
-    plans = [sum(c.wall for c in r.cycles) for r in results]
+    plans = [r.plan_time for r in results]
     sim = results[0].sim_time
     return {
         "status": ",".join(sorted({r.status for r in results})),
@@ -148,7 +164,7 @@ def _summary(results: list[SimResult]) -> dict[str, Any]:
 def _cosim(progress: Callable[[str], None]) -> dict[str, Any]:
     """Scenario 1 repeated with every vehicle and driver (interleaved), the other scenarios
     once with Stanley; each vehicle's bare stepping rate."""
-    runs: dict[tuple[str, str], list[SimResult]] = {}
+    runs: dict[tuple[str, str], list[RunTiming]] = {}
     for repeat in range(COSIM_REPEATS):
         for kind in VEHICLE_KINDS:
             for controller in CONTROLLERS:
