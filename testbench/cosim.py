@@ -22,15 +22,25 @@ is blocked or falls back (:mod:`testbench.minimal_risk`).
 Collisions are checked each step with oriented footprints (SAT); the run stops at the first.
 Then each monitor of :mod:`testbench.monitors` (road departure, loss of control) may end the
 run with its own status.
+
+During the loop the garbage collector sees only the objects the run makes: everything alive
+when it starts (the imported modules, Numba's alone some 85,000 objects, and whatever the
+process holds from earlier runs) is moved to its permanent generation (``gc.freeze``) and
+given back at the end. Otherwise each full collection traverses all of them, 0.1 s in a run
+of 1.3 s where Numba is loaded. Results are unaffected: the collector never frees a reachable
+object, and a run leaves almost no reference cycles (some 400 unreachable objects, from
+loading the FMU), which are collected after it.
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from itertools import chain
 
 import numpy as np
 
@@ -140,8 +150,9 @@ class CoSimulation:
         minimal_risk = MinimalRisk(self.config.minimal_risk, 1.0 / rates.planner_hz)
         monitors = make_monitors(road, geo, sc.monitors, sc.goal)
         n_t = len(traffic.targets)
-        log = np.full((n_steps + 1, len(LOG_COLUMNS)), np.nan)
-        target_log = np.full((n_steps + 1, n_t, len(TARGET_LOG_FIELDS)), np.nan)
+        # one tuple per step (a list append costs a fraction of an array row's assignment)
+        log: list[tuple[float, ...]] = []
+        target_log: list[tuple[float, float, float, float, float]] = []  # n_t rows per step
         snapshots: list[PlanSnapshot] = []
         cycles: list[PlanCycle] = []
         centre_offset = 0.5 * (geo.cg_to_front - geo.cg_to_rear)
@@ -164,6 +175,7 @@ class CoSimulation:
         plan: Plan | None = None
         tracked: TrackedPath | None = None
         held: RefinedPath | None = None  # the lane held during minimal-risk braking
+        gc.freeze()  # the collector sees the run's own objects only (module docstring)
         try:
             rx, ry, rth, _, _ = pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
@@ -181,7 +193,7 @@ class CoSimulation:
                 pose = pose_at(s)
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
-                error = tracked.locate(x, y).error if tracked is not None else 0.0
+                error = tracked.preview(x, y)[0] if tracked is not None else 0.0
                 ego_lon = EgoLongitudinal(s, vx, ego_front, ego_half_width, l)
                 if k % plan_every == 0:
                     lanes = road.lanes(sc.ego.lane, (s, l))  # lanes may begin or end
@@ -209,20 +221,19 @@ class CoSimulation:
                 accel, brake = speed_ctl.pedals(vx, out.ax, dt, leaders,
                                                 minimal_risk.decel(rear_threat))
                 ex, ey = x + centre_offset * math.cos(yaw), y + centre_offset * math.sin(yaw)
-                ego = Footprint(ex, ey, yaw, ego_length, ego_width)
                 hit = False
-                for j, target in enumerate(targets):
-                    length, width, radius = target_shapes[j]
+                for target, (length, width, radius) in zip(targets, target_shapes, strict=True):
                     tx, ty, tyaw = target.x, target.y, target.yaw
                     if centre_bound(ex, ey, ego_radius, tx, ty, radius) < min_gap:
-                        gap, touching = separation(ego, Footprint(tx, ty, tyaw, length, width))
+                        gap, touching = separation(Footprint(ex, ey, yaw, ego_length, ego_width),
+                                                   Footprint(tx, ty, tyaw, length, width))
                         min_gap = min(min_gap, gap)
                         hit = hit or touching
-                    target_log[k, j] = (tx, ty, tyaw, target.s, target.l)
-                log[k] = (t, x, y, yaw, vx, out.vy, out.yaw_rate, out.ax, out.ay,
-                          steer, out.road_wheel_angle, s, l, accel, brake, error,
-                          float(speed_ctl.gap_active), speed_ctl.command,
-                          float(minimal_risk.active))
+                    target_log.append((tx, ty, tyaw, target.s, target.l))
+                log.append((t, x, y, yaw, vx, out.vy, out.yaw_rate, out.ax, out.ay,
+                            steer, out.road_wheel_angle, s, l, accel, brake, error,
+                            float(speed_ctl.gap_active), speed_ctl.command,
+                            float(minimal_risk.active)))
                 rows = k + 1
                 if hit:
                     collisions = 1
@@ -246,14 +257,24 @@ class CoSimulation:
         except Exception as exc:  # any failure midway still yields a run folder
             status = "aborted"
             message = f"{type(exc).__name__} at t = {rows * dt:.2f} s: {exc}"
+        finally:
+            gc.unfreeze()
+        # the logs as arrays, inside the loop's time (they replace per-step row writes); a
+        # run stopped between a step's log entries keeps its complete steps only
+        n_log, n_target = len(LOG_COLUMNS), len(TARGET_LOG_FIELDS)
+        table = np.fromiter(chain.from_iterable(log[:rows]), float, rows * n_log)
+        targets_table = np.fromiter(chain.from_iterable(target_log[:rows * n_t]), float,
+                                    rows * n_t * n_target)
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+        table, targets_table = table.reshape(rows, n_log), targets_table.reshape(
+            rows, n_t, n_target)
         return SimResult(
             status=status, message=message,
-            log={name: log[:rows, i].copy() for i, name in enumerate(LOG_COLUMNS)},
+            log={name: table[:, i].copy() for i, name in enumerate(LOG_COLUMNS)},
             target_ids=tuple(t.spec.id for t in traffic.targets),
             target_sizes=np.array([[t.spec.length, t.spec.width] for t in traffic.targets],
                                   dtype=float).reshape(-1, 2),
-            target_log=target_log[:rows].copy(), snapshots=snapshots, cycles=cycles,
+            target_log=targets_table, snapshots=snapshots, cycles=cycles,
             collisions=collisions, min_gap=min_gap, sim_time=max(rows - 1, 0) * dt,
             wall_time=wall, cpu_time=cpu,
             monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
