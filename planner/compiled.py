@@ -19,7 +19,9 @@ multiply-add), so both give the same bits, which the tests check. The kernels:
   multiply-adds) and DAQP's C API (:mod:`planner.daqp_workspace`);
 * ``resample.c``: the refined path resampled for the driver
   (:func:`testbench.tracked_path.resampled_frenet`), which the closed loop does every
-  planning cycle.
+  planning cycle;
+* ``tracked.c``: the driver's queries of that path
+  (:meth:`testbench.tracked_path.TrackedPath.preview`), every controller step.
 
 Where the library cannot be built (no gcc, not Linux), :func:`library` warns once and returns
 None, and the callers use the NumPy form: same results, slower.
@@ -137,6 +139,8 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     lib.grid_occupied.restype = None
     lib.resample_path.argtypes = (i64, ptr, ptr, ptr, ptr, i64, i64, dbl, ptr, ptr, ptr, ptr)
     lib.resample_path.restype = ctypes.c_int
+    lib.tracked_query.argtypes = (ptr, dbl, dbl, dbl, dbl, ptr)
+    lib.tracked_query.restype = ctypes.c_int
     return lib
 
 

@@ -66,11 +66,11 @@ class Stanley:
         g, c = self.geometry, self.config.stanley
         fx = x + g.cg_to_front_axle * math.cos(yaw)
         fy = y + g.cg_to_front_axle * math.sin(yaw)
-        foot = path.locate(fx, fy)
-        k = path.mean_curvature(foot.index, foot.along, max(c.preview_time * speed, 1.0))
+        error, heading, _, _, _, k = path.preview(fx, fy, length=max(c.preview_time * speed,
+                                                                      1.0))
         delta = (
-            wrap_angle(foot.heading - yaw)
-            - math.atan2(c.gain * foot.error, speed + c.softening)
+            wrap_angle(heading - yaw)
+            - math.atan2(c.gain * error, speed + c.softening)
             + c.slip_feedforward * speed * speed * k
             - c.yaw_damping * (yaw_rate - speed * k)
         )
@@ -96,11 +96,9 @@ class PurePursuit:
         rear = g.wheelbase - g.cg_to_front_axle
         rx, ry = x - rear * math.cos(yaw), y - rear * math.sin(yaw)
         lookahead = max(c.min_lookahead, c.lookahead_time * speed)
-        foot = path.locate(rx, ry)
-        tx, ty = path.point_at(foot.along + lookahead)
+        _, _, _, tx, ty, k = path.preview(rx, ry, lookahead, lookahead)
         alpha = wrap_angle(math.atan2(ty - ry, tx - rx) - yaw)
         distance = math.hypot(tx - rx, ty - ry)
-        k = path.mean_curvature(foot.index, foot.along, lookahead)
         slip = c.understeer + 2.0 * g.wheelbase * c.rear_slip / max(distance, 1.0)
         delta = math.atan2(2.0 * g.wheelbase * math.sin(alpha), distance) + slip * speed**2 * k
         return _wheel_angle(self.config, delta)

@@ -10,14 +10,16 @@ curvature through the road.
 
 :class:`TrackedPath` is then queried every controller step: :meth:`TrackedPath.locate` (the
 foot of a point, from a moving hint), :meth:`TrackedPath.point_at` and
-:meth:`TrackedPath.mean_curvature`. The mean curvature over a preview is read from the
-cumulative integral of the polyline's piecewise-constant curvature, so a query costs two
-binary searches whatever the preview length.
+:meth:`TrackedPath.mean_curvature`, or all three in one :meth:`TrackedPath.preview`, which
+the drivers call: compiled (``planner/csrc/tracked.c``, the same bits as the Python
+methods) where the kernels are built, since in Python the three cost some 6 µs a step,
+more than the planner's share of a step.
 """
 
 from __future__ import annotations
 
 import bisect
+import ctypes
 import functools
 import itertools
 import math
@@ -27,7 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from planner import compiled
+from planner import compiled as kernels
 from planner.compiled import address
 from planner.records import FloatArray, RefinedPath
 from testbench.road import CartesianPath, Road
@@ -53,44 +55,71 @@ class PathPoint(NamedTuple):
     along: float
 
 
+class _PathState(ctypes.Structure):
+    """``tracked_path`` of tracked.c: the held points' arrays, how many are held, the
+    hint and the curvature held past the end."""
+
+    _fields_ = (("x", ctypes.c_void_p), ("y", ctypes.c_void_p), ("heading", ctypes.c_void_p),
+                ("along", ctypes.c_void_p), ("seg_curvature", ctypes.c_void_p),
+                ("seg_length", ctypes.c_void_p), ("seg_turn", ctypes.c_void_p),
+                ("held", ctypes.c_int64), ("count", ctypes.c_int64), ("hint", ctypes.c_int64),
+                ("last_curvature", ctypes.c_double))
+
+
+_MORE, _ZERO_SEGMENT = 1, 2  # tracked.c: a point not held yet is needed; a segment of length 0
+
+
 class TrackedPath:
     """A polyline with heading and curvature, projected onto with a moving hint.
 
     Between two points the curvature counts as the mean of its two end values (trapezoid
     rule); beyond the last point the path continues with the last point's curvature.
 
-    The points are held in Python lists (a query reads a few of them, which costs less
-    from a list than from an array). :meth:`converted` fills them in chunks as the queries
-    reach further (:meth:`_extend`): the driver reads the first tens of metres of a path
+    The points are held in Python lists (a query in Python reads a few of them, which costs
+    less from a list than from an array) and in arrays for the compiled :meth:`preview`
+    (``compiled=False``: it calls the Python methods). :meth:`converted` fills them in
+    chunks as the queries reach further (:meth:`_extend`): the driver reads the first tens
+    of metres of a path
     that is replaced after one planning cycle, so most of it is never converted. Its
     ``convert(index)`` gives the points at the indices ``index`` and must give each point
     the same value whatever the indices it is asked with; every query answers as if the
     whole path were held (the last point is converted with the first chunk).
     """
 
-    def __init__(self, path: CartesianPath) -> None:
+    def __init__(self, path: CartesianPath, compiled: bool = True) -> None:
         """The whole of ``path``, held at once."""
         arrays = tuple(np.asarray(a, dtype=float)
                        for a in (path.s, path.x, path.y, path.heading, path.curvature))
         self._start(len(path.x), lambda index: CartesianPath(*(a[index] for a in arrays)),
-                    len(path.x))
+                    len(path.x), compiled)
 
     @classmethod
     def converted(cls, count: int, convert: Callable[[np.ndarray], CartesianPath],
-                  chunk: int) -> TrackedPath:
+                  chunk: int, compiled: bool = True) -> TrackedPath:
         """A path of ``count`` points given by ``convert(index)`` (the points at the indices
         of an integer array), converted ``chunk`` points at a time as queries reach them."""
         path = cls.__new__(cls)
-        path._start(count, convert, chunk)
+        path._start(count, convert, chunk, compiled)
         return path
 
     def _start(self, count: int, convert: Callable[[np.ndarray], CartesianPath],
-               chunk: int) -> None:
+               chunk: int, compiled: bool) -> None:
         if count < 2:
             raise ValueError(f"TrackedPath needs at least 2 points, got {count}")
         self._count = count
         self._chunk = max(chunk, 2)
         self._convert = convert
+        # the arrays the kernel reads: x, y, heading, along per point; curvature, length and
+        # turn per segment
+        self._points = np.empty((4, count))
+        self._segments = np.empty((3, count - 1))
+        self._state = _PathState(*(address(row) for row in (*self._points, *self._segments)),
+                                 0, count, 0, math.nan)
+        lib = kernels.library() if compiled else None
+        self._query = lib.tracked_query if lib is not None else None
+        self._state_address = ctypes.addressof(self._state)
+        self._out = np.empty(6)
+        self._out_address = address(self._out)
         self.x: list[float] = []
         self.y: list[float] = []
         self.heading: list[float] = []
@@ -99,8 +128,6 @@ class TrackedPath:
         self._seg_curvature: list[float] = []
         self._seg_length: list[float] = []
         self._seg_turn: list[float] = []
-        self._last_curvature = math.nan
-        self._hint = 0
         self._extend()
 
     @property
@@ -121,8 +148,9 @@ class TrackedPath:
         part = self._convert(index)
         x, y = np.asarray(part.x, dtype=float), np.asarray(part.y, dtype=float)
         curvature = np.asarray(part.curvature, dtype=float)
+        state = self._state
         if first:
-            self._last_curvature = float(curvature[-1])
+            state.last_curvature = float(curvature[-1])
             x, y, curvature = x[:-1], y[:-1], curvature[:-1]
             heading = np.asarray(part.heading, dtype=float)[:-1]
         else:
@@ -142,11 +170,16 @@ class TrackedPath:
         along = np.array(self.along[start:])
         seg_length = along[1:] - along[:-1]
         seg_curvature = 0.5 * (curvature[:-1] + curvature[1:])
+        seg_turn = seg_curvature * seg_length
         self._seg_curvature += seg_curvature.tolist()
         self._seg_length += seg_length.tolist()
-        self._seg_turn += (seg_curvature * seg_length).tolist()
+        self._seg_turn += seg_turn.tolist()
+        held = len(self.x)
+        self._points[:, m:held] = (x[fresh], y[fresh], heading[fresh], along[m - start:])
+        self._segments[:, start:held - 1] = (seg_curvature, seg_length, seg_turn)
+        state.held = held
         if stop == n:
-            self._last_curvature = self.curvature[-1]
+            state.last_curvature = self.curvature[-1]
         return True
 
     def convert_all(self) -> TrackedPath:
@@ -164,7 +197,7 @@ class TrackedPath:
         """Foot of (px, py), searching from the previous foot: forward while the foot lies
         beyond the segment's end, then backward while it lies before the segment's start."""
         x, y = self.x, self.y  # the lists themselves: _extend adds to them in place
-        i = self._hint
+        i = self._state.hint
         forward = True
         while True:  # one loop for both walks: each segment's parameter computed inline
             x0, y0 = x[i], y[i]
@@ -177,7 +210,7 @@ class TrackedPath:
                 i -= 1
             else:
                 break
-        self._hint = i
+        self._state.hint = i
         # beyond either end the path continues as its end tangent
         fx = x0 + t * dx
         fy = y0 + t * dy
@@ -206,8 +239,9 @@ class TrackedPath:
         first = bisect.bisect_right(a, along, start + 1) - 1  # first segment ending past along
         final = min(bisect.bisect_left(a, end) - 1, last)  # last segment starting before end
         total = covered = 0.0
+        last_curvature = self._state.last_curvature
         if first > last or final < first:  # the window lies beyond the path's end
-            return (total + self._last_curvature * length) / length
+            return (total + last_curvature * length) / length
         lo, hi = max(a[first], along), min(a[first + 1], end)
         if hi > lo:
             total += self._seg_curvature[first] * (hi - lo)
@@ -221,12 +255,12 @@ class TrackedPath:
             if covered < length and hi > a[final]:
                 total += self._seg_curvature[final] * (hi - a[final])
                 covered += hi - a[final]
-        return (total + self._last_curvature * (length - covered)) / length
+        return (total + last_curvature * (length - covered)) / length
 
     def point_at(self, along: float) -> tuple[float, float]:
         """Point at distance ``along`` from the start (end tangent extrapolated)."""
         self._reach(along)
-        a, i = self.along, self._hint
+        a, i = self.along, self._state.hint
         # the segment a walk from the last foot reaches: forward while the next segment
         # starts before ``along``, else back to the last segment starting at or before it
         if a[i] <= along:
@@ -236,6 +270,31 @@ class TrackedPath:
         t = (along - a[i]) / (a[i + 1] - a[i])
         return (self.x[i] + t * (self.x[i + 1] - self.x[i]),
                 self.y[i] + t * (self.y[i + 1] - self.y[i]))
+
+    def preview(self, px: float, py: float, ahead: float = math.nan, length: float = math.nan
+                ) -> tuple[float, float, float, float, float, float]:
+        """What a driver reads of the path in one step: the foot of (px, py)
+        (:meth:`locate`: its error, heading and distance along the path), then the point
+        ``ahead`` metres past the foot (:meth:`point_at`; x, y) and the mean curvature over
+        ``length`` metres from it (:meth:`mean_curvature`); each NaN when its distance is
+        NaN. One call of the compiled kernel (tracked.c), or these methods with
+        ``compiled=False`` or without the kernels: the same bits."""
+        if self._query is None:
+            foot = self.locate(px, py)
+            tx, ty = (math.nan, math.nan) if math.isnan(ahead) else self.point_at(
+                foot.along + ahead)
+            k = math.nan if math.isnan(length) else self.mean_curvature(foot.index, foot.along,
+                                                                        length)
+            return foot.error, foot.heading, foot.along, tx, ty, k
+        while True:
+            status = self._query(self._state_address, px, py, ahead, length,
+                                 self._out_address)
+            if status == 0:
+                error, heading, along, tx, ty, k = self._out.tolist()
+                return error, heading, along, tx, ty, k
+            if status != _MORE:
+                raise ZeroDivisionError("float division by zero (a segment of length 0)")
+            self._extend()
 
 
 def hermite_resample(s: FloatArray, l: FloatArray, dl: FloatArray, at: FloatArray
@@ -287,7 +346,7 @@ def resampled_frenet(path: RefinedPath, n: int, n_ext: int, resolution: float) -
     """:func:`resampled_frenet_numpy`, compiled where the kernels are built
     (:mod:`planner.compiled`; the same bits): some 25 NumPy calls every planning cycle in
     one."""
-    lib = compiled.library()
+    lib = kernels.library()
     m = len(path.s)
     if lib is None or m < 2:
         return resampled_frenet_numpy(path, n, n_ext, resolution)

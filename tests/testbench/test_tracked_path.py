@@ -43,7 +43,7 @@ def loop_mean_curvature(path: TrackedPath, start: int, along: float, length: flo
 
 def walk_point_at(path: TrackedPath, along: float) -> tuple[float, float]:
     """Reference: walk from the last foot to the segment holding ``along``."""
-    i, last = path._hint, len(path.x) - 2
+    i, last = path._state.hint, len(path.x) - 2
     while i < last and path.along[i + 1] < along:
         i += 1
     while i > 0 and path.along[i] > along:
@@ -274,4 +274,52 @@ def test_locate_is_the_forward_then_backward_walk_to_the_last_bit(seed):
         hint = expected[0]
         for path in (eager, lazy):
             assert tuple(path.locate(px, py)) == expected
-            assert path._hint == hint
+            assert path._state.hint == hint
+
+
+def _bits(values: tuple[float, ...]) -> bytes:
+    return np.array(values, dtype=float).tobytes()
+
+
+@pytest.mark.skipif(compiled.library() is None, reason="the kernels are not built here")
+@pytest.mark.parametrize(("seed", "chunk"), [(0, 5), (1, 2), (2, CHUNK), (3, 17)])
+def test_preview_kernel_gives_the_python_methods_bits(seed, chunk):
+    """A driver's steps on a lazily converted wiggly path, compiled and in Python side by
+    side: points moving ahead (sometimes jumping back, or far off the path, or past either
+    end), look-aheads and previews of every length (some past the end, some not asked):
+    every answer, hint and count of converted points is the same, to the last bit."""
+    rng = np.random.default_rng(seed)
+    whole = wiggly_path(seed).convert_all()
+    n = len(whole.x)
+    arrays = [np.array(a) for a in (np.zeros(n), whole.x, whole.y, whole.heading,
+                                    whole.curvature)]
+
+    def convert(index: np.ndarray) -> CartesianPath:
+        return CartesianPath(*(a[index] for a in arrays))
+
+    fast = TrackedPath.converted(n, convert, chunk)
+    slow = TrackedPath.converted(n, convert, chunk, compiled=False)
+    assert fast._query is not None and slow._query is None
+    j = 0
+    for _ in range(1500):
+        j = int(rng.integers(-15, n + 15)) if rng.uniform() < 0.05 else j + int(
+            rng.integers(-1, 6))
+        k = min(max(j, 0), n - 1)
+        off = float(rng.choice([0.05, 1.0, 20.0]))
+        px, py = whole.x[k] + float(rng.normal(0.0, off)), whole.y[k] + float(
+            rng.normal(0.0, off))
+        ahead = float(rng.choice([math.nan, rng.uniform(0.0, 60.0), rng.uniform(100.0, 400.0)]))
+        length = float(rng.choice([math.nan, rng.uniform(0.5, 40.0),
+                                   rng.uniform(100.0, 400.0)]))
+        assert _bits(fast.preview(px, py, ahead, length)) == _bits(
+            slow.preview(px, py, ahead, length))
+        assert (fast._state.hint, len(fast.x)) == (slow._state.hint, len(slow.x))
+
+
+@pytest.mark.parametrize("use_kernel", [True, False])
+def test_preview_on_a_segment_of_length_zero_raises(use_kernel):
+    x = np.array([0.0, 1.0, 1.0, 2.0])
+    path = TrackedPath(CartesianPath(np.arange(4.0), x, np.zeros(4), np.zeros(4), np.zeros(4)),
+                       compiled=use_kernel)
+    with pytest.raises(ZeroDivisionError):
+        path.preview(1.5, 0.1)
