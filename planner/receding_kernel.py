@@ -74,9 +74,13 @@ def _loaded_libraries() -> list[str]:
 
 
 def dgemv_matches_numpy(address: int, shapes: tuple[tuple[int, int], ...],
-                        cases: int = 64) -> bool:
+                        cases: int = 8) -> bool:
     """Does the dgemv at ``address`` give ``ndarray.dot``'s bits for ``cases`` random
-    row-major products of each shape (entries of mixed signs and magnitudes)?"""
+    row-major products of each shape (entries of mixed signs and magnitudes)? A product
+    summed in another order or without fused multiply-adds differs in some of its rows
+    almost surely in every case (the tests check one), so a few cases suffice: the check
+    runs in the first planning cycle of every process (8 cases take about 1 ms, 64 about
+    9 ms, besides OpenBLAS's own start-up at its first product, some 13 ms)."""
     dgemv = _DGEMV(address)
     rng = np.random.default_rng(20261220)
     for rows, cols in shapes:
