@@ -15,8 +15,12 @@ commit:
 
 The closed loop amplifies differences in the last bit of a float (a resampled path, a sum in
 another order) into metric changes of up to 1e-4, so "the same to 1e-9" means the same
-floating-point operations; a machine whose NumPy or compiler rounds differently may need
-its own pin. Metrics added after the pin are not compared until the file is regenerated.
+floating-point operations. Beside the relative 1e-9 an absolute :data:`ABS_TOL` of 1e-12
+(in the metric's unit: metres, seconds, radians) is allowed, for metrics whose value is
+itself round-off: with OpenBLAS's AVX2 kernels instead of this machine's AVX-512 ones (as on
+a CPU without AVX-512; ``test_cpu_independence.py``) the median plan-to-plan change of three
+runs, about 1.3e-7 m, moves by 8e-14 m, and nothing else by more than the relative 1e-9.
+Metrics added after the pin are not compared until the file is regenerated.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ pytestmark = pytest.mark.xdist_group("paper")
 
 PIN_FILE = Path(__file__).parent / "data" / "paper_metrics.json"
 REL_TOL = 1e-9
+ABS_TOL = 1e-12  # module docstring
 
 
 def _pinned() -> dict[str, dict[str, Value]]:
@@ -43,8 +48,9 @@ Value = str | float | int | None
 
 
 def differences(pinned: dict[str, Value], now: dict[str, Value]) -> list[str]:
-    """Every pinned entry that ``now`` lacks or that differs by more than :data:`REL_TOL`
-    (strings and ``None``, a metric with no value, must be equal)."""
+    """Every pinned entry that ``now`` lacks or that differs by more than both
+    :data:`REL_TOL` (relative) and :data:`ABS_TOL` (strings and ``None``, a metric with no
+    value, must be equal)."""
     out = []
     for key, want in pinned.items():
         if key not in now:
@@ -54,7 +60,7 @@ def differences(pinned: dict[str, Value], now: dict[str, Value]) -> list[str]:
         if not (isinstance(want, int | float) and isinstance(got, int | float)):
             same = want == got
         else:
-            same = math.isclose(got, want, rel_tol=REL_TOL, abs_tol=1e-300)
+            same = math.isclose(got, want, rel_tol=REL_TOL, abs_tol=ABS_TOL)
         if not same:
             out.append(f"{key}: {got!r}, pinned {want!r}")
     return out
@@ -74,6 +80,11 @@ def test_differences_are_found():
         "ttc_min_s: 4.0, pinned None"]
     assert differences(pinned, {**now, "jerk_max": 2.0 * (1 + 5e-10), "min_gap_m": 1.5,
                                 "ttc_min_s": None}) == []
+    # round-off-sized values: the absolute floor, not the relative tolerance, decides
+    tiny = {"plan_to_plan_30m_m_p50": 1.25e-7}
+    assert differences(tiny, {"plan_to_plan_30m_m_p50": 1.25e-7 + 8e-14}) == []
+    assert differences(tiny, {"plan_to_plan_30m_m_p50": 1.25e-7 + 3e-12}) == [
+        f"plan_to_plan_30m_m_p50: {1.25e-7 + 3e-12!r}, pinned 1.25e-07"]
 
 
 @pytest.mark.slow
