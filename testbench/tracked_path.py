@@ -12,8 +12,8 @@ curvature through the road.
 foot of a point, from a moving hint), :meth:`TrackedPath.point_at` and
 :meth:`TrackedPath.mean_curvature`, or all three in one :meth:`TrackedPath.preview`, which
 the drivers call: compiled (``planner/csrc/tracked.c``, the same bits as the Python
-methods) where the kernels are built, since in Python the three cost some 6 µs a step,
-more than the planner's share of a step.
+methods) where the kernels are built, since in Python the three cost some 6 µs a step
+(about 5 % of the closed loop).
 """
 
 from __future__ import annotations
@@ -66,7 +66,8 @@ class _PathState(ctypes.Structure):
                 ("last_curvature", ctypes.c_double))
 
 
-_MORE, _ZERO_SEGMENT = 1, 2  # tracked.c: a point not held yet is needed; a segment of length 0
+# tracked.c's answers: done, or a point not held yet is needed (else: a segment of length 0)
+_DONE, _MORE = 0, 1
 
 
 class TrackedPath:
@@ -79,11 +80,11 @@ class TrackedPath:
     less from a list than from an array) and in arrays for the compiled :meth:`preview`
     (``compiled=False``: it calls the Python methods). :meth:`converted` fills them in
     chunks as the queries reach further (:meth:`_extend`): the driver reads the first tens
-    of metres of a path
-    that is replaced after one planning cycle, so most of it is never converted. Its
-    ``convert(index)`` gives the points at the indices ``index`` and must give each point
-    the same value whatever the indices it is asked with; every query answers as if the
-    whole path were held (the last point is converted with the first chunk).
+    of metres of a path that is replaced after one planning cycle, so most of it is never
+    converted. Its ``convert(index)`` gives the points at the indices ``index`` and must
+    give each point the same value whatever the indices it is asked with; every query
+    answers as if the whole path were held (the last point is converted with the first
+    chunk).
     """
 
     def __init__(self, path: CartesianPath, compiled: bool = True) -> None:
@@ -109,12 +110,15 @@ class TrackedPath:
         self._count = count
         self._chunk = max(chunk, 2)
         self._convert = convert
-        # the arrays the kernel reads: x, y, heading, along per point; curvature, length and
-        # turn per segment
-        self._points = np.empty((4, count))
-        self._segments = np.empty((3, count - 1))
-        self._state = _PathState(*(address(row) for row in (*self._points, *self._segments)),
-                                 0, count, 0, math.nan)
+        # the arrays the kernel reads, in one block: x, y, heading, along per point; curvature,
+        # length and turn per segment
+        block = np.empty(7 * count - 3)
+        self._points = block[:4 * count].reshape(4, count)
+        self._segments = block[4 * count:].reshape(3, count - 1)
+        base = address(block)
+        rows = [base + 8 * count * k for k in range(4)]
+        rows += [base + 8 * (4 * count + (count - 1) * k) for k in range(3)]
+        self._state = _PathState(*rows, 0, count, 0, math.nan)
         lib = kernels.library() if compiled else None
         self._query = lib.tracked_query if lib is not None else None
         self._state_address = ctypes.addressof(self._state)
@@ -289,7 +293,7 @@ class TrackedPath:
         while True:
             status = self._query(self._state_address, px, py, ahead, length,
                                  self._out_address)
-            if status == 0:
+            if status == _DONE:
                 error, heading, along, tx, ty, k = self._out.tolist()
                 return error, heading, along, tx, ty, k
             if status != _MORE:
