@@ -118,6 +118,13 @@ def address(array: np.ndarray) -> int:
         return array.ctypes.data
 
 
+def row_addresses(array: np.ndarray) -> list[int]:
+    """The addresses of the rows of a C-contiguous 2-D array, from one :func:`address`
+    (each row's own would cost a view and an address)."""
+    base, stride = address(array), array.strides[0]
+    return [base + stride * k for k in range(array.shape[0])]
+
+
 def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     """Argument types of every kernel (arrays are passed as addresses)."""
     i64, ptr, dbl = ctypes.c_int64, ctypes.c_void_p, ctypes.c_double

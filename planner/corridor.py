@@ -47,7 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner import compiled
-from planner.compiled import address
+from planner.compiled import address, row_addresses
 from planner.config import SafetyConfig
 from planner.obstacles import Prediction, arrival_speed, boxes_along_path
 from planner.occupancy import station_overlap
@@ -160,7 +160,7 @@ def rate_limited_bounds(
         l_min, l_max = (np.ascontiguousarray(a, dtype=float) for a in (l_min, l_max))
         out = np.empty((2, stations.size))
         lib.rate_limited(stations.size, address(reach), address(l_min),
-                         address(l_max), low, high, address(out[0]), address(out[1]))
+                         address(l_max), low, high, *row_addresses(out))
         return out[0], out[1]
     lo, hi = [low], [high]
     for step, v, w in zip(np.diff(reach).tolist(), l_min[1:].tolist(), l_max[1:].tolist(),
@@ -311,8 +311,7 @@ def cut_by_obstacles(
         address(lateral), ego.s, arrival_speed(ego), safety.longitudinal_margin(ego.speed),
         safety.lateral_margin, lanes.l_right, lanes.l_left,
         None if flags is None else address(flags), slope, release, _MIN_CLOSING,
-        address(out[0]), address(out[1]), address(out[2]), address(out[3]),
-        address(scratch))
+        *row_addresses(out), address(scratch))
     return out[0], out[1], out[2], out[3]
 
 

@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from planner import compiled as kernels
-from planner.compiled import address
+from planner.compiled import address, row_addresses
 from planner.records import FloatArray, RefinedPath
 from testbench.road import CartesianPath, Road
 
@@ -358,8 +358,7 @@ def resampled_frenet(path: RefinedPath, n: int, n_ext: int, resolution: float) -
                      for a in (path.s, path.l, path.dl, path.ddl))
     out = np.empty((4, n + n_ext))
     if lib.resample_path(m, address(s), address(l), address(dl), address(ddl), n, n_ext,
-                         resolution, address(out[0]), address(out[1]), address(out[2]),
-                         address(out[3])) != 0:
+                         resolution, *row_addresses(out)) != 0:
         raise ValueError("refined path stations s must increase strictly")
     return out
 
