@@ -26,10 +26,11 @@ run with its own status.
 During the loop the garbage collector sees only the objects the run makes: everything alive
 when it starts (the imported modules, Numba's alone some 85,000 objects, and whatever the
 process holds from earlier runs) is moved to its permanent generation (``gc.freeze``) and
-given back at the end. Otherwise each full collection traverses all of them, 0.1 s in a run
-of 1.3 s where Numba is loaded. Results are unaffected: the collector never frees a reachable
-object, and a run leaves almost no reference cycles (some 400 unreachable objects, from
-loading the FMU), which are collected after it.
+given back at the end. Otherwise each full collection traverses all of them: 0.01 s a run in
+a fresh process, 0.1 s in a run of about 1.5 s once Numba is loaded (both on a busy
+machine). Results are unaffected: the collector never frees a reachable object, and a run
+leaves almost no reference cycles (some 400 unreachable objects, from loading the FMU),
+which are collected after it.
 """
 
 from __future__ import annotations
