@@ -27,9 +27,9 @@ machine an estimate of the idle real-time factor, since the loop runs on one cor
 (:func:`reference_loop_s`) before and after the rest: the pace of a shared machine moves by
 a factor of two to four from day to day, and these say at which pace the figures were taken.
 Each run is kept as its timings alone (:class:`RunTiming`): a run's full result holds some
-ten thousand objects, which every later run's full garbage collections would traverse, so
-the later runs would be measured slower than a run in a fresh process. Nothing here is
-asserted.
+7,000 objects the garbage collector tracks, which every later run's full collections would
+traverse, so the later runs would be measured slower than a run in a fresh process. Nothing
+here is asserted.
 """
 
 from __future__ import annotations

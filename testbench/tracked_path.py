@@ -110,15 +110,12 @@ class TrackedPath:
         self._count = count
         self._chunk = max(chunk, 2)
         self._convert = convert
-        # the arrays the kernel reads, in one block: x, y, heading, along per point; curvature,
-        # length and turn per segment
-        block = np.empty(7 * count - 3)
-        self._points = block[:4 * count].reshape(4, count)
-        self._segments = block[4 * count:].reshape(3, count - 1)
-        base = address(block)
-        rows = [base + 8 * count * k for k in range(4)]
-        rows += [base + 8 * (4 * count + (count - 1) * k) for k in range(3)]
-        self._state = _PathState(*rows, 0, count, 0, math.nan)
+        # the arrays the kernel reads: x, y, heading, along per point; curvature, length and
+        # turn per segment
+        self._points = np.empty((4, count))
+        self._segments = np.empty((3, count - 1))
+        self._state = _PathState(*row_addresses(self._points), *row_addresses(self._segments),
+                                 0, count, 0, math.nan)
         lib = kernels.library() if compiled else None
         self._query = lib.tracked_query if lib is not None else None
         self._state_address = ctypes.addressof(self._state)

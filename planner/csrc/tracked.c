@@ -78,10 +78,10 @@ static int mean_curvature(const tracked_path *p, int64_t start, double along, do
         covered += hi - lo;
     }
     if (final > first) {
-        for (int64_t j = first + 1; j < final; j++)
+        for (int64_t j = first + 1; j < final; j++) {
             total += p->seg_turn[j];
-        for (int64_t j = first + 1; j < final; j++)
             covered += p->seg_length[j];
+        }
         hi = py_min(a[final + 1], end);
         if (covered < length && hi > a[final]) {
             total += p->seg_curvature[final] * (hi - a[final]);
