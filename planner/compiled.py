@@ -21,7 +21,9 @@ multiply-add), so both give the same bits, which the tests check. The kernels:
   (:func:`testbench.tracked_path.resampled_frenet`), which the closed loop does every
   planning cycle;
 * ``tracked.c``: the driver's queries of that path
-  (:meth:`testbench.tracked_path.TrackedPath.preview`), every controller step.
+  (:meth:`testbench.tracked_path.TrackedPath.preview`), every controller step;
+* ``road.c``: the ego's station, offset and reference pose (:meth:`testbench.road.Road.locate`),
+  every controller step.
 
 Where the library cannot be built (no gcc, not Linux), :func:`library` warns once and returns
 None, and the callers use the NumPy form: same results, slower.
@@ -148,6 +150,8 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
     lib.resample_path.restype = ctypes.c_int
     lib.tracked_query.argtypes = (ptr, dbl, dbl, dbl, dbl, ptr)
     lib.tracked_query.restype = ctypes.c_int
+    lib.road_locate.argtypes = (ptr, dbl, dbl, dbl, i64, ptr)
+    lib.road_locate.restype = ctypes.c_int
     return lib
 
 

@@ -167,7 +167,7 @@ class CoSimulation:
         target_shapes = [(target.spec.length, target.spec.width,
                           circumradius(target.spec.length, target.spec.width))
                          for target in targets]
-        project, pose_at, steer_at = road.project, road.pose_at, self.lateral.steer
+        locate, steer_at = road.locate, self.lateral.steer
         min_gap = math.inf
         collisions = 0
         status, message = "completed", f"simulated {sc.duration:g} s"
@@ -178,7 +178,7 @@ class CoSimulation:
         held: RefinedPath | None = None  # the lane held during minimal-risk braking
         gc.freeze()  # the collector sees the run's own objects only (module docstring)
         try:
-            rx, ry, rth, _, _ = pose_at(sc.ego.s0)
+            rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
             out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
                                              rth + sc.ego.heading, sc.ego.start_speed))
@@ -189,9 +189,8 @@ class CoSimulation:
                 if bad is not None:
                     raise FloatingPointError(f"vehicle output {bad} is not finite at t = {t:.2f} s")
                 x, y, yaw, vx = out.x, out.y, out.yaw, out.vx
-                s, l = project(x, y, s_hint)
+                s, l, pose = locate(x, y, s_hint)
                 s_hint = s
-                pose = pose_at(s)
                 # tracking error against the plan being followed, taken before a replan
                 # replaces it (a fresh plan may start at the ego; see testbench.metrics)
                 error = tracked.preview(x, y)[0] if tracked is not None else 0.0

@@ -16,6 +16,11 @@ Two evaluations of the reference line are provided and cross-checked in the test
 
 Beyond either end the reference line continues as a straight tangent.
 
+:meth:`Road.locate` gives what the closed loop reads every step, the Frenet (s, l) of a point
+(:meth:`Road.project`) and the reference pose there (:meth:`Road.pose_at`), in one call of a
+compiled kernel (``planner/csrc/road.c``, the same bits; the Python methods where the kernels
+are not built).
+
 A reference line given as points (a recorded lane centre, e.g. a CommonRoad lanelet's) becomes
 such a chain through :func:`fit_reference`: a clothoid spline (curvature continuous and
 piecewise linear in arc length, knots about :data:`FIT_SPACING` apart) fitted to the points by
@@ -36,6 +41,8 @@ nearest table node (KD-tree), then Newton on ``(p - r(s)) . t(s) = 0``.
 from __future__ import annotations
 
 import bisect
+import ctypes
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -43,6 +50,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planner import compiled as kernels
+from planner.compiled import address
 from planner.records import FloatArray, LaneLayout
 
 if TYPE_CHECKING:
@@ -57,6 +66,9 @@ _FIT_GRID = 0.5  # [m] integration step of the fit
 _FIT_ITERATIONS = 20
 LAYOUT_BEHIND = 10.0  # [m] a lane in the planners' layout exists this far behind the ego ...
 LAYOUT_AHEAD = 300.0  # [m] ... to this far ahead (longer than either shipped planner's plan)
+
+
+Pose = tuple[float, float, float, float, float]  # x, y, heading, curvature, dk/ds
 
 
 class RoadError(ValueError):
@@ -166,6 +178,50 @@ def _segment_points(
     return x, y, theta
 
 
+class _RoadTable(ctypes.Structure):
+    """``road_table`` of road.c: the addresses of :class:`_CompiledTable`'s arrays, the
+    segment count, the table's node count and the road's length."""
+
+    _fields_ = (("starts", ctypes.c_void_p), ("piece_start", ctypes.c_void_p),
+                ("piece_h", ctypes.c_void_p), ("piece_k0", ctypes.c_void_p),
+                ("piece_c", ctypes.c_void_p), ("piece_offset", ctypes.c_void_p),
+                ("tab_x", ctypes.c_void_p), ("tab_y", ctypes.c_void_p),
+                ("tab_th", ctypes.c_void_p), ("n_seg", ctypes.c_int64),
+                ("n_tab", ctypes.c_int64), ("length", ctypes.c_double))
+
+
+# road.c's answers besides done: a NaN station (where Python's round raises), a division by 0
+_DONE, _NAN_STATION = 0, 1
+
+
+class _CompiledTable:
+    """What :meth:`Road.pose_at` reads (segment starts, pose pieces and table nodes) as
+    arrays, for road.c's :meth:`locate`."""
+
+    def __init__(self, lib: ctypes.CDLL, road: Road) -> None:
+        pieces = list(zip(*road._pose_pieces, strict=True))
+        self._arrays = [np.array(values, dtype=float) for values in (
+            road._starts, pieces[0], pieces[1], pieces[3], pieces[4])]
+        self._arrays.append(np.array(pieces[2], dtype=np.int64))
+        self._arrays += [np.array(values, dtype=float)
+                         for values in (road._tab_x, road._tab_y, road._tab_th)]
+        self._table = _RoadTable(*(address(a) for a in self._arrays), len(road.segments),
+                                 len(road._tab_x), road.length)
+        self._locate = functools.partial(lib.road_locate, ctypes.addressof(self._table))
+        self._out = np.empty(7)
+        self._out_address = address(self._out)
+
+    def locate(self, x: float, y: float, s_hint: float) -> tuple[float, float, Pose]:
+        """:meth:`Road.locate`, in one call of the kernel."""
+        status = self._locate(x, y, s_hint, _NEWTON_ITERATIONS, self._out_address)
+        if status != _DONE:
+            if status == _NAN_STATION:
+                raise ValueError("cannot convert float NaN to integer")
+            raise ZeroDivisionError("float division by zero")
+        s, l, rx, ry, th, k, dk = self._out.tolist()
+        return s, l, (rx, ry, th, k, dk)
+
+
 class Road:
     """A reference line from :class:`Segment` s starting at ``origin`` (x, y, heading) with
     ``n_lanes`` lanes of ``lane_width``, or with the given ``lane_list`` (sorted right to
@@ -230,6 +286,7 @@ class Road:
         self._tab_y = table.y.tolist()
         self._tab_th = table.theta.tolist()
         self._tree: cKDTree | None = None  # the table's KD-tree, built on the first to_frenet
+        self._compiled: _CompiledTable | bool | None = None  # see _compiled_table
         self._uniform_layouts: dict[int, LaneLayout] = {}  # ego lane -> its uniform layout
         # each piece's start, k0 and sharpness, the tangent beyond the end last (curvature())
         self._piece_start = np.array(starts)
@@ -363,7 +420,7 @@ class Road:
         xs, ys, ths = _segment_points(seg, *self._poses[i], u)
         return xs, ys, ths, seg.k0 + seg.sharpness * u, np.full_like(s, seg.sharpness)
 
-    def pose_at(self, s: float) -> tuple[float, float, float, float, float]:
+    def pose_at(self, s: float) -> Pose:
         """Scalar reference pose at ``s``: x, y, heading, curvature, dk/ds (fast path)."""
         if s <= 0.0 or s >= self.length:
             end = 0 if s <= 0.0 else -1
@@ -431,6 +488,27 @@ class Road:
             if abs(step) < 1e-9:
                 break
         return s, lat
+
+    def locate(self, x: float, y: float, s_hint: float, compiled: bool = True
+               ) -> tuple[float, float, Pose]:
+        """:meth:`project` of (x, y) from ``s_hint``, then :meth:`pose_at` at the station
+        found: (s, l, pose), what the closed loop reads of the road every step. One call of
+        the compiled kernel (``planner/csrc/road.c``: in Python the Newton steps and the
+        poses cost some 5 µs a step), or these methods with ``compiled=False`` or without the
+        kernels: the same bits."""
+        table = self._compiled_table() if compiled else None
+        if table is None:
+            s, l = self.project(x, y, s_hint)
+            return s, l, self.pose_at(s)
+        return table.locate(x, y, s_hint)
+
+    def _compiled_table(self) -> _CompiledTable | None:
+        """The table as road.c reads it, made on the first :meth:`locate` (None without
+        the kernels)."""
+        if self._compiled is None:
+            lib = kernels.library()
+            self._compiled = False if lib is None else _CompiledTable(lib, self)
+        return self._compiled or None
 
     def path_to_cartesian(
         self, s: FloatArray, l: FloatArray, dl: FloatArray, ddl: FloatArray

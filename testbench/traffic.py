@@ -205,9 +205,8 @@ class ReplayTarget:
         if self._s_hint is None:
             s, _ = self.road.to_frenet(np.array([self.x]), np.array([self.y]))
             self._s_hint = float(s[0])
-        self.s, self.l = self.road.project(self.x, self.y, self._s_hint)
+        self.s, self.l, (_, _, th, k, _) = self.road.locate(self.x, self.y, self._s_hint)
         self._s_hint = self.s
-        _, _, th, k, _ = self.road.pose_at(self.s)
         self.vs = speed * math.cos(self.yaw - th) / (1.0 - k * self.l)
         self.vl = speed * math.sin(self.yaw - th)
 

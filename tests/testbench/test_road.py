@@ -169,3 +169,45 @@ def test_pose_at_is_the_plain_evaluation_to_the_last_bit():
         for pose_at in (road.pose_at, lambda s, road=road: _plain_pose_at(road, s)):
             with pytest.raises(ValueError, match="NaN"):
                 pose_at(math.nan)
+
+
+def _bits(values: tuple[float, ...]) -> bytes:
+    return np.array(values, dtype=float).tobytes()
+
+
+def _locate_bits(road: Road, x: float, y: float, s_hint: float, compiled: bool) -> bytes:
+    s, l, pose = road.locate(x, y, s_hint, compiled)
+    return _bits((s, l, *pose))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_locate_kernel_gives_the_python_methods_bits(seed):
+    """road.c's locate against project + pose_at, to the bit: points on and off the road
+    (tangents beyond both ends, segment joints), from near and far hints."""
+    rng = np.random.default_rng(seed)
+    roads = (CURVE, Road((Segment.arc(80.3, -1 / 150), Segment.clothoid(60.7, -1 / 150, 1 / 90),
+                          Segment.straight(0.4), Segment.arc(33.3, 1 / 70)), 2, 3.5))
+    for road in roads:
+        assert road._compiled_table() is not None
+        joints = np.cumsum([0.0] + [seg.length for seg in road.segments])
+        stations = np.concatenate([rng.uniform(-30.0, road.length + 30.0, 3000), joints])
+        for s in stations.tolist():
+            rx, ry, th, _, _ = road.pose_at(s)
+            l = float(rng.uniform(-8.0, 12.0))
+            x, y = rx - l * math.sin(th), ry + l * math.cos(th)
+            s_hint = s + float(rng.choice([0.0, rng.normal(0.0, 2.0), rng.normal(0.0, 40.0)]))
+            fast = _locate_bits(road, x, y, s_hint, compiled=True)
+            assert fast == _locate_bits(road, x, y, s_hint, compiled=False), (s, l, s_hint)
+        s, l, pose = road.locate(x, y, s_hint)
+        assert (s, l) == road.project(x, y, s_hint) and pose == road.pose_at(s)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_locate_raises_as_python_does(compiled):
+    """A NaN station raises ValueError (Python's round) and a point at the centre of
+    curvature divides by zero, compiled or not."""
+    with pytest.raises(ValueError, match="NaN"):
+        CURVE.locate(0.0, 0.0, math.nan, compiled)
+    arc = Road((Segment.arc(300.0, 1 / 100),), 1, 3.5)  # centre of curvature at (0, 100)
+    with pytest.raises(ZeroDivisionError):
+        arc.locate(0.0, 100.0, 50.0, compiled)
