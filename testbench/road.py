@@ -199,10 +199,10 @@ class _CompiledTable:
     arrays, for road.c's :meth:`locate`."""
 
     def __init__(self, lib: ctypes.CDLL, road: Road) -> None:
-        pieces = list(zip(*road._pose_pieces, strict=True))
-        self._arrays = [np.array(values, dtype=float) for values in (
-            road._starts, pieces[0], pieces[1], pieces[3], pieces[4])]
-        self._arrays.append(np.array(pieces[2], dtype=np.int64))
+        start, h, offset, k0, c = zip(*road._pose_pieces, strict=True)
+        # in _RoadTable's order (the node offsets as integers)
+        self._arrays = [np.array(values, dtype=float) for values in (road._starts, start, h, k0, c)]
+        self._arrays.append(np.array(offset, dtype=np.int64))
         self._arrays += [np.array(values, dtype=float)
                          for values in (road._tab_x, road._tab_y, road._tab_th)]
         self._table = _RoadTable(*(address(a) for a in self._arrays), len(road.segments),
@@ -501,6 +501,11 @@ class Road:
             s, l = self.project(x, y, s_hint)
             return s, l, self.pose_at(s)
         return table.locate(x, y, s_hint)
+
+    def __getstate__(self) -> dict[str, object]:
+        """A pickled or copied road leaves the compiled table behind (it holds addresses);
+        the copy makes its own on its first :meth:`locate`."""
+        return {**self.__dict__, "_compiled": None}
 
     def _compiled_table(self) -> _CompiledTable | None:
         """The table as road.c reads it, made on the first :meth:`locate` (None without

@@ -2,6 +2,7 @@
 
 import bisect
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -211,3 +212,13 @@ def test_locate_raises_as_python_does(compiled):
     arc = Road((Segment.arc(300.0, 1 / 100),), 1, 3.5)  # centre of curvature at (0, 100)
     with pytest.raises(ZeroDivisionError):
         arc.locate(0.0, 100.0, 50.0, compiled)
+
+
+def test_a_pickled_road_locates_as_the_original():
+    """The compiled table (addresses) stays behind; the copy builds its own and answers
+    with the same bits."""
+    road = Road((Segment.straight(50.0), Segment.clothoid(80.0, 0.0, 0.004)), 2, 3.5)
+    before = _locate_bits(road, 90.0, 2.0, 85.0, compiled=True)
+    copy = pickle.loads(pickle.dumps(road))
+    assert road._compiled and copy._compiled is None
+    assert _locate_bits(copy, 90.0, 2.0, 85.0, compiled=True) == before
