@@ -495,7 +495,9 @@ class Road:
         found: (s, l, pose), what the closed loop reads of the road every step. One call of
         the compiled kernel (``planner/csrc/road.c``: in Python the Newton steps and the
         poses cost some 5 µs a step), or these methods with ``compiled=False`` or without the
-        kernels: the same bits."""
+        kernels: the same bits. The compiled form answers through one buffer per road, so a
+        road is not for concurrent ``locate`` calls from several threads (each run makes its
+        own road)."""
         table = self._compiled_table() if compiled else None
         if table is None:
             s, l = self.project(x, y, s_hint)
