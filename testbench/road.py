@@ -286,7 +286,6 @@ class Road:
         self._tab_y = table.y.tolist()
         self._tab_th = table.theta.tolist()
         self._tree: cKDTree | None = None  # the table's KD-tree, built on the first to_frenet
-        self._compiled: _CompiledTable | bool | None = None  # see _compiled_table
         self._uniform_layouts: dict[int, LaneLayout] = {}  # ego lane -> its uniform layout
         # each piece's start, k0 and sharpness, the tangent beyond the end last (curvature())
         self._piece_start = np.array(starts)
@@ -498,7 +497,7 @@ class Road:
         kernels: the same bits. The compiled form answers through one buffer per road, so a
         road is not for concurrent ``locate`` calls from several threads (each run makes its
         own road)."""
-        table = self._compiled_table() if compiled else None
+        table = self._compiled_table if compiled else None
         if table is None:
             s, l = self.project(x, y, s_hint)
             return s, l, self.pose_at(s)
@@ -507,15 +506,14 @@ class Road:
     def __getstate__(self) -> dict[str, object]:
         """A pickled or copied road leaves the compiled table behind (it holds addresses);
         the copy makes its own on its first :meth:`locate`."""
-        return {**self.__dict__, "_compiled": None}
+        return {k: v for k, v in self.__dict__.items() if k != "_compiled_table"}
 
+    @functools.cached_property
     def _compiled_table(self) -> _CompiledTable | None:
         """The table as road.c reads it, made on the first :meth:`locate` (None without
         the kernels)."""
-        if self._compiled is None:
-            lib = kernels.library()
-            self._compiled = False if lib is None else _CompiledTable(lib, self)
-        return self._compiled or None
+        lib = kernels.library()
+        return None if lib is None else _CompiledTable(lib, self)
 
     def path_to_cartesian(
         self, s: FloatArray, l: FloatArray, dl: FloatArray, ddl: FloatArray

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planner import compiled
 from testbench.road import TABLE_SPACING, Road, RoadError, Segment, frenet_derivatives
 
 CURVE = Road((Segment.straight(150.0), Segment.clothoid(100.0, 0.0, -0.002),
@@ -181,6 +182,7 @@ def _locate_bits(road: Road, x: float, y: float, s_hint: float, compiled: bool) 
     return _bits((s, l, *pose))
 
 
+@pytest.mark.skipif(compiled.library() is None, reason="the kernels are not built here")
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_locate_kernel_gives_the_python_methods_bits(seed):
     """road.c's locate against project + pose_at, to the bit: points on and off the road
@@ -189,7 +191,7 @@ def test_locate_kernel_gives_the_python_methods_bits(seed):
     roads = (CURVE, Road((Segment.arc(80.3, -1 / 150), Segment.clothoid(60.7, -1 / 150, 1 / 90),
                           Segment.straight(0.4), Segment.arc(33.3, 1 / 70)), 2, 3.5))
     for road in roads:
-        assert road._compiled_table() is not None
+        assert road._compiled_table is not None
         joints = np.cumsum([0.0] + [seg.length for seg in road.segments])
         stations = np.concatenate([rng.uniform(-30.0, road.length + 30.0, 3000), joints])
         for s in stations.tolist():
@@ -214,11 +216,12 @@ def test_locate_raises_as_python_does(compiled):
         arc.locate(0.0, 100.0, 50.0, compiled)
 
 
+@pytest.mark.skipif(compiled.library() is None, reason="the kernels are not built here")
 def test_a_pickled_road_locates_as_the_original():
     """The compiled table (addresses) stays behind; the copy builds its own and answers
     with the same bits."""
     road = Road((Segment.straight(50.0), Segment.clothoid(80.0, 0.0, 0.004)), 2, 3.5)
     before = _locate_bits(road, 90.0, 2.0, 85.0, compiled=True)
     copy = pickle.loads(pickle.dumps(road))
-    assert road._compiled and copy._compiled is None
+    assert road._compiled_table is not None and "_compiled_table" not in copy.__dict__
     assert _locate_bits(copy, 90.0, 2.0, 85.0, compiled=True) == before
