@@ -205,33 +205,23 @@ class MovingBox(NamedTuple):
     speed: float
 
 
-class ReplayTarget:
-    """A :class:`ReplaySpec` in the scene: the same attributes the loop reads of a
-    :class:`Target`."""
+class PosedTarget:
+    """A target placed by its world pose: what the loop reads of a :class:`Target` (``x``,
+    ``y``, ``yaw``, the Frenet ``s``, ``l``, ``vs``, ``vl``, ``present`` and ``spec``'s id,
+    length and width), the Frenet state found by projecting the pose on the road."""
 
-    def __init__(self, spec: ReplaySpec, road: Road) -> None:
-        self.spec = spec
+    spec: ReplaySpec | SeenSpec
+
+    def __init__(self, road: Road) -> None:
         self.road = road
-        self._times = np.asarray(spec.times)
-        self._samples = np.array([spec.x, spec.y, np.unwrap(spec.yaw), spec.speed])
         self._s_hint: float | None = None
-        self._place(0.0)
+        self._vacate()
 
-    def _recorded(self, t: float) -> bool:
-        """True when ``t`` lies within the recording (its first to its last step)."""
-        ts = self._times
-        return bool(ts[0] - 1e-9 <= t <= ts[-1] + 1e-9)
-
-    def _place(self, t: float) -> None:
-        """The recorded state at ``t``, or out of the scene outside the recording."""
-        if not self._recorded(t):
-            self.present = False
-            self.x = self.y = self.yaw = self.s = self.l = self.vs = self.vl = math.nan
-            self._s_hint = None
-            return
-        ts = self._times
-        x, y, yaw, speed = (float(np.interp(t, ts, row)) for row in self._samples)
-        self._set_pose(x, y, yaw, speed)
+    def _vacate(self) -> None:
+        """Out of the scene: every state NaN."""
+        self.present = False
+        self.x = self.y = self.yaw = self.s = self.l = self.vs = self.vl = math.nan
+        self._s_hint = None
 
     def _set_pose(self, x: float, y: float, yaw: float, speed: float) -> None:
         """In the scene at centre (``x``, ``y``), heading ``yaw``, ``speed`` along it; the
@@ -246,15 +236,71 @@ class ReplayTarget:
         self.vs = speed * math.cos(self.yaw - th) / (1.0 - k * self.l)
         self.vl = speed * math.sin(self.yaw - th)
 
+    def track(self) -> ObstacleTrack:
+        """The target as the planner sees it, from its current state."""
+        return ObstacleTrack(self.spec.id, self.s, self.l, self.spec.length, self.spec.width,
+                             self.vs, self.vl)
+
+
+class ReplayTarget(PosedTarget):
+    """A :class:`ReplaySpec` in the scene."""
+
+    def __init__(self, spec: ReplaySpec, road: Road) -> None:
+        self.spec = spec
+        super().__init__(road)
+        self._times = np.asarray(spec.times)
+        self._samples = np.array([spec.x, spec.y, np.unwrap(spec.yaw), spec.speed])
+        self._place(0.0)
+
+    def _recorded(self, t: float) -> bool:
+        """True when ``t`` lies within the recording (its first to its last step)."""
+        ts = self._times
+        return bool(ts[0] - 1e-9 <= t <= ts[-1] + 1e-9)
+
+    def _place(self, t: float) -> None:
+        """The recorded state at ``t``, or out of the scene outside the recording."""
+        if not self._recorded(t):
+            self._vacate()
+            return
+        ts = self._times
+        x, y, yaw, speed = (float(np.interp(t, ts, row)) for row in self._samples)
+        self._set_pose(x, y, yaw, speed)
+
     def step(self, t: float, dt: float, ego_s: float) -> None:
         """Move to the recorded state at ``t + dt`` (the ego's station is not used)."""
         del ego_s
         self._place(t + dt)
 
-    def track(self) -> ObstacleTrack:
-        """The target as the planner sees it, from its current state."""
-        return ObstacleTrack(self.spec.id, self.s, self.l, self.spec.length, self.spec.width,
-                             self.vs, self.vl)
+
+@dataclass(frozen=True)
+class SeenSpec:
+    """A reported target's name and footprint [m]."""
+
+    id: str
+    length: float
+    width: float
+
+
+class SeenTarget(PosedTarget):
+    """A target as another simulator reports it (the planner FMU's ``target[i]`` inputs):
+    each step :meth:`see` sets its world pose, speed along its heading and footprint. A slot
+    reported invalid, or with a non-finite value or an empty footprint, is not in the
+    scene."""
+
+    def __init__(self, slot: int, road: Road) -> None:
+        self.spec = SeenSpec(f"target[{slot}]", math.nan, math.nan)
+        super().__init__(road)
+
+    def see(self, valid: bool, x: float, y: float, yaw: float, speed: float, length: float,
+            width: float) -> None:
+        """This step's report of the slot."""
+        if not (valid and all(map(math.isfinite, (x, y, yaw, speed)))
+                and length > 0.0 and width > 0.0 and math.isfinite(length + width)):
+            self._vacate()
+            return
+        if (length, width) != (self.spec.length, self.spec.width):
+            self.spec = SeenSpec(self.spec.id, length, width)
+        self._set_pose(x, y, yaw, speed)
 
 
 TRAFFIC_MODES = ("replay", "reactive")

@@ -2,22 +2,10 @@
 
 One controller period ``dt = 1 / controller_hz`` is one ``vehicle.step`` (the vehicle
 integrates internally at its own rate, e.g. 1 kHz inside an FMU), so the Python model and any
-FMU run through the same code. Every ``controller_hz / planner_hz`` periods the planner sees
-the state at the cycle start:
-
-* ego Frenet state: ``s, l`` by projecting the centre of gravity on the reference line;
-  ``l' = (1 - k_r l) tan(dtheta)`` with ``dtheta`` the course angle (yaw + side-slip angle)
-  minus the road heading; ``l''`` from the driven-path curvature ``yaw_rate / vx``
-  (:func:`testbench.scenario.road.frenet_derivatives`); ``speed = |v|``;
-* targets as :class:`~planner.records.ObstacleTrack` with their Frenet velocities.
-
-The planner's computing time is measured with ``perf_counter``. The refined path is resampled
-(cubic Hermite on l, l'), extended 60 m at its end lateral offset, converted to x, y, heading
-and curvature through the road and handed to the lateral controller. The speed controller
-(:mod:`testbench.driver.speed_control`) follows the set speed, keeps a gap to every target in or
-entering the planned path within its stopping distance and stops before ``stop_s`` when the
-planner requests it (:mod:`testbench.driver.gap_keeping`), and brakes comfortably while the planner
-is blocked or falls back (:mod:`testbench.driver.minimal_risk`).
+FMU run through the same code. Each period the ego's planner and driver
+(:class:`testbench.sim.ego_controller.EgoController`: planning cycle, minimal risk, leaders,
+steering and pedals) turn the vehicle's outputs and the targets into the vehicle's inputs;
+the loop holds the world: vehicle, traffic, collision, monitors and logs.
 
 Collisions are checked each step with oriented footprints (SAT); the run stops at the first,
 judged there: which of the ego's faces the contact came through, with which target, and
@@ -42,32 +30,14 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from itertools import chain
 
 import numpy as np
 
-from planner.fallback import joined_to_ego
 from planner.interface import Planner
-from planner.obstacles import obstacle_rows
-from planner.records import (
-    CURVATURE_OFFSETS,
-    EgoFrenetState,
-    FloatArray,
-    LaneLayout,
-    Plan,
-    PlanningInput,
-    ReferenceCurvature,
-    RefinedPath,
-)
-from testbench.driver.gap_keeping import EgoLongitudinal, LeaderSelector, closing_from_behind
-from testbench.driver.lateral import DriverGeometry, TrackedPath, make_controller
-from testbench.driver.minimal_risk import MinimalRisk
-from testbench.driver.speed_control import SpeedController
-from testbench.driver.tracked_path import tracked_path
+from planner.records import FloatArray
 from testbench.scenario import Scenario
-from testbench.scenario.road import frenet_derivatives
-from testbench.scenario.traffic import MovingBox, ReplayTarget, Target, Traffic
+from testbench.scenario.traffic import MovingBox, PosedTarget, Target, Traffic
 from testbench.sim.collision import (
     CollisionVerdict,
     Footprint,
@@ -78,9 +48,10 @@ from testbench.sim.collision import (
     separation,
     within_one_lane,
 )
+from testbench.sim.ego_controller import EgoController, PlanCycle
 from testbench.sim.monitors import EgoSample, make_monitors
 from testbench.sim.runfolder import PlanSnapshot
-from vehicle.interface import InitialState, Vehicle, VehicleInputs, VehicleOutputs
+from vehicle.interface import InitialState, Vehicle, VehicleOutputs
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
@@ -90,15 +61,6 @@ LOG_COLUMNS: tuple[str, ...] = (
 TARGET_LOG_FIELDS: tuple[str, ...] = ("x", "y", "yaw", "s", "l")
 
 Progress = Callable[[float, float], None]  # (simulated time, duration)
-
-
-@dataclass(frozen=True, eq=False)
-class PlanCycle:
-    """Measured time of one planning cycle and the plan's own stage times."""
-
-    t: float
-    wall: float
-    plan: Plan
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,18 +84,6 @@ class SimResult:
     collision: CollisionVerdict | None = None  # who hit whom at the first contact, if any
 
 
-def _lane_path(ego: EgoFrenetState, lane_l: float, resolution: float) -> RefinedPath:
-    """The centre line of the lane at offset ``lane_l`` from just behind the ego to 8 s of
-    travel (at least 100 m) ahead, joined to the ego's (l, l') over 3 s of travel (at least
-    30 m; :func:`planner.fallback.joined_to_ego`): what the driver follows during
-    minimal-risk braking."""
-    stations = np.arange(ego.s - 5.0, ego.s + max(100.0, 8.0 * ego.speed), resolution)
-    zeros = np.zeros_like(stations)
-    lane = RefinedPath(stations, np.full_like(stations, lane_l), zeros, zeros.copy(),
-                       zeros.copy())
-    return joined_to_ego(lane, ego, max(30.0, 3.0 * ego.speed))
-
-
 class CoSimulation:
     """One closed-loop run of ``scenario`` with ``planner``, ``vehicle`` and a driver."""
 
@@ -142,97 +92,53 @@ class CoSimulation:
         self.scenario = scenario
         self.planner = planner
         self.vehicle = vehicle
+        self.controller = controller
         self.road = scenario.road()
-        geo = vehicle.geometry
-        self.config = scenario.controller
-        self.lateral = make_controller(
-            controller, DriverGeometry(geo.wheelbase, geo.cg_to_front_axle), self.config
-        )
 
     def run(self, progress: Progress | None = None) -> SimResult:
         """Simulate until the scenario's duration, a collision or an error."""
         sc, road, vehicle = self.scenario, self.road, self.vehicle
         geo = vehicle.geometry
-        rates = sc.rates
-        dt = 1.0 / rates.controller_hz
-        plan_every = round(rates.controller_hz / rates.planner_hz)
-        n_steps = round(sc.duration * rates.controller_hz)
+        dt = 1.0 / sc.rates.controller_hz
+        n_steps = round(sc.duration * sc.rates.controller_hz)
         traffic = Traffic(sc.targets, road, sc.traffic)
-        speed_ctl = SpeedController(self.config.speed, self.config.gap, sc.ego.set_speed)
-        selector = LeaderSelector(self.config.gap, self.config.speed.max_decel)
-        minimal_risk = MinimalRisk(self.config.minimal_risk, 1.0 / rates.planner_hz)
+        ego = EgoController(sc, self.planner, geo, self.controller, road)
         monitors = make_monitors(road, geo, sc.monitors, sc.goal)
         n_t = len(traffic.targets)
         # one tuple per step (a list append costs a fraction of an array row's assignment)
         log: list[tuple[float, ...]] = []
         target_log: list[tuple[float, float, float, float, float]] = []  # n_t rows per step
-        snapshots: list[PlanSnapshot] = []
-        cycles: list[PlanCycle] = []
         centre_offset = 0.5 * (geo.cg_to_front - geo.cg_to_rear)
         ego_length = geo.cg_to_front + geo.cg_to_rear
-        # what every step reads and no step changes, looked up once
-        gap_config, path_resolution = self.config.gap, self.config.path_resolution
-        ego_width, ego_front, ego_half_length = geo.width, geo.cg_to_front, 0.5 * ego_length
-        ego_half_width = 0.5 * geo.width
+        ego_width = geo.width
         targets = traffic.targets
         ego_radius = circumradius(ego_length, geo.width)
         target_shapes = [(target.spec.length, target.spec.width,
                           circumradius(target.spec.length, target.spec.width))
                          for target in targets]
-        locate, steer_at = road.locate, self.lateral.steer
+        speed_ctl, minimal_risk = ego.speed, ego.minimal_risk
         min_gap = math.inf
         collisions = 0
         collision: CollisionVerdict | None = None
         status, message = "completed", f"simulated {sc.duration:g} s"
         rows = 0
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        plan: Plan | None = None
-        tracked: TrackedPath | None = None
-        held: RefinedPath | None = None  # the lane held during minimal-risk braking
         gc.freeze()  # the collector sees the run's own objects only (module docstring)
         try:
             rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
             out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
                                              rth + sc.ego.heading, sc.ego.start_speed))
-            s_hint = sc.ego.s0
             for k in range(n_steps + 1):
                 t = k * dt
                 bad = out.first_non_finite()
                 if bad is not None:
                     raise FloatingPointError(f"vehicle output {bad} is not finite at t = {t:.2f} s")
+                if progress is not None and ego.cycle_starts:
+                    progress(t, sc.duration)
+                inputs = ego.step(t, out, targets)
                 x, y, yaw, vx = out.x, out.y, out.yaw, out.vx
-                s, l, pose = locate(x, y, s_hint)
-                s_hint = s
-                # tracking error against the plan being followed, taken before a replan
-                # replaces it (a fresh plan may start at the ego; see testbench.measures.metrics)
-                error = tracked.preview(x, y)[0] if tracked is not None else 0.0
-                ego_lon = EgoLongitudinal(s, vx, ego_front, ego_half_width, l)
-                if k % plan_every == 0:
-                    lanes = road.lanes(sc.ego.lane, (s, l))  # lanes may begin or end
-                    plan = self._plan_cycle(t, out, s, l, pose, traffic, lanes, plan, cycles,
-                                            snapshots)
-                    heading = yaw - pose[2]
-                    l_rate = vx * math.sin(heading) + out.vy * math.cos(heading)
-                    minimal_risk.update(
-                        plan.status, l, l_rate,
-                        lanes, partial(closing_from_behind, gap_config, ego_lon,
-                                       ego_half_length=ego_half_length, targets=targets))
-                    held = (_lane_path(EgoFrenetState(s, l, l_rate / max(vx, 1.0), 0.0,
-                                                      max(vx, 0.0)),
-                                       minimal_risk.lane_l, path_resolution)
-                            if minimal_risk.holds_lane else None)
-                    tracked = tracked_path(road, held if held is not None else plan.path,
-                                           path_resolution)
-                    if progress is not None:
-                        progress(t, sc.duration)
-                assert plan is not None and tracked is not None
-                rear_threat = closing_from_behind(gap_config, ego_lon, l, ego_half_length,
-                                                  targets)
-                leaders = selector.leaders(t, plan, targets, ego_lon, rear_threat, held)
-                steer = steer_at(tracked, x, y, yaw, vx, out.yaw_rate)
-                accel, brake = speed_ctl.pedals(vx, out.ax, dt, leaders,
-                                                minimal_risk.decel(rear_threat))
+                s, l = ego.s, ego.l
                 ex, ey = x + centre_offset * math.cos(yaw), y + centre_offset * math.sin(yaw)
                 hit: int | None = None  # the first target touching the ego
                 for j, (target, (length, width, radius)) in enumerate(
@@ -246,7 +152,8 @@ class CoSimulation:
                             hit = j
                     target_log.append((tx, ty, tyaw, target.s, target.l))
                 log.append((t, x, y, yaw, vx, out.vy, out.yaw_rate, out.ax, out.ay,
-                            steer, out.road_wheel_angle, s, l, accel, brake, error,
+                            inputs.steering_wheel_angle, out.road_wheel_angle, s, l,
+                            inputs.accel_pedal, inputs.brake_pedal, ego.error,
                             float(speed_ctl.gap_active), speed_ctl.command,
                             float(minimal_risk.active)))
                 rows = k + 1
@@ -257,7 +164,7 @@ class CoSimulation:
                         centre_offset, targets[hit], target_shapes[hit][:2])
                     status, message = "collision", collision.message()
                     break
-                sample = EgoSample(t, out, s, l, pose[2])
+                sample = EgoSample(t, out, s, l, ego.pose[2])
                 verdict = None
                 for monitor in monitors:
                     verdict = monitor.check(sample)
@@ -268,7 +175,7 @@ class CoSimulation:
                     break
                 if k == n_steps:
                     break
-                out = vehicle.step(t + dt, VehicleInputs(steer, accel, brake))
+                out = vehicle.step(t + dt, inputs)
                 traffic.step(t, dt, s, MovingBox(ex, ey, yaw, ego_length, ego_width, vx))
         except KeyboardInterrupt:
             status, message = "aborted", f"interrupted by the user at t = {rows * dt:.2f} s"
@@ -292,7 +199,7 @@ class CoSimulation:
             target_ids=tuple(t.spec.id for t in traffic.targets),
             target_sizes=np.array([[t.spec.length, t.spec.width] for t in traffic.targets],
                                   dtype=float).reshape(-1, 2),
-            target_log=targets_table, snapshots=snapshots, cycles=cycles,
+            target_log=targets_table, snapshots=ego.snapshots, cycles=ego.cycles,
             collisions=collisions, collision=collision, min_gap=min_gap,
             sim_time=max(rows - 1, 0) * dt,
             wall_time=wall, cpu_time=cpu,
@@ -300,7 +207,7 @@ class CoSimulation:
         )
 
     def _judge_collision(self, t: float, ego: Footprint, out: VehicleOutputs, s: float,
-                         centre_offset: float, target: Target | ReplayTarget,
+                         centre_offset: float, target: Target | PosedTarget,
                          size: tuple[float, float]) -> CollisionVerdict:
         """The verdict on the first contact, at time ``t``, of the ego (footprint ``ego``,
         its centre ``centre_offset`` ahead of the centre of gravity at station ``s``) with
@@ -320,29 +227,3 @@ class CoSimulation:
         offsets = [road.locate(x, y, s)[1] for x, y in ego.corners()]
         lanes = [lane.edges for lane in road.lane_list if lane.exists(s, s)]
         return collision_verdict(t, target.spec.id, contact, within_one_lane(offsets, lanes))
-
-    def _plan_cycle(self, t: float, out: VehicleOutputs, s: float, l: float,
-                    pose: tuple[float, float, float, float, float], traffic: Traffic,
-                    lanes: LaneLayout, previous: Plan | None, cycles: list[PlanCycle],
-                    snapshots: list[PlanSnapshot]) -> Plan:
-        """Build the planner input at time ``t`` with the ego at (s, l), where the reference
-        pose is ``pose`` (:meth:`testbench.scenario.road.Road.pose_at`), plan (timed) and record the
-        cycle."""
-        _, _, th, k_ref, dk_ref = pose
-        course = out.yaw + math.atan2(out.vy, out.vx) if out.vx > 0.1 else out.yaw
-        curvature = out.yaw_rate / out.vx if out.vx > 0.1 else 0.0
-        dl, ddl = frenet_derivatives(l, math.atan2(math.sin(course - th), math.cos(course - th)),
-                                     curvature, k_ref, dk_ref)
-        tracks = traffic.tracks()
-        stations = s + CURVATURE_OFFSETS
-        inp = PlanningInput(
-            ego=EgoFrenetState(s, l, dl, ddl, math.hypot(out.vx, out.vy)),
-            obstacles=tracks, lanes=lanes, previous=previous,
-            curvature=ReferenceCurvature(stations, self.road.curvature(stations)),
-        )
-        t0 = time.perf_counter()
-        plan = self.planner.plan(inp)
-        wall = time.perf_counter() - t0
-        cycles.append(PlanCycle(t, wall, plan))
-        snapshots.append(PlanSnapshot.from_plan(t, s, l, plan, obstacle_rows(tracks)))
-        return plan

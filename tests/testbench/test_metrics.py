@@ -11,7 +11,8 @@ import pytest
 from planner.records import Plan, PlanStatus, RefinedPath, StageTimes
 from testbench.measures import metrics as run_metrics
 from testbench.scenario.road import Road, Segment
-from testbench.sim.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, PlanCycle, SimResult
+from testbench.sim.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, SimResult
+from testbench.sim.ego_controller import PlanCycle
 
 SPEED = 25.0
 STEP = 5.0
