@@ -7,11 +7,9 @@ FMU run through the same code. Each period the ego's planner and driver
 steering and pedals) turn the vehicle's outputs and the targets into the vehicle's inputs;
 the loop holds the world: vehicle, traffic, collision, monitors and logs.
 
-Collisions are checked each step with oriented footprints (SAT); the run stops at the first,
-judged there: which of the ego's faces the contact came through, with which target, and
-whether the ego is at fault (:func:`testbench.sim.collision.classify_contact`).
-Then each monitor of :mod:`testbench.sim.monitors` (road departure, loss of control) may end the
-run with its own status.
+Each step the referee (:class:`testbench.sim.referee.Referee`) checks the footprints for
+contact, and the run stops at the first, judged there (who hit whom, at fault or not); then
+the monitors (road departure, loss of control, goal) may end the run with their own status.
 
 During the loop the garbage collector sees only the objects the run makes: everything alive
 when it starts (the imported modules, Numba's alone some 85,000 objects, and whatever the
@@ -37,21 +35,14 @@ import numpy as np
 from planner.interface import Planner
 from planner.records import FloatArray
 from testbench.scenario import Scenario
-from testbench.scenario.traffic import MovingBox, PosedTarget, Target, Traffic
+from testbench.scenario.traffic import MovingBox, Traffic
 from testbench.sim.collision import (
     CollisionVerdict,
-    Footprint,
-    centre_bound,
-    circumradius,
-    classify_contact,
-    collision_verdict,
-    separation,
-    within_one_lane,
 )
 from testbench.sim.ego_controller import EgoController, PlanCycle
-from testbench.sim.monitors import EgoSample, make_monitors
+from testbench.sim.referee import Referee
 from testbench.sim.runfolder import PlanSnapshot
-from vehicle.interface import InitialState, Vehicle, VehicleOutputs
+from vehicle.interface import InitialState, Vehicle, VehicleInputs
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
@@ -84,11 +75,22 @@ class SimResult:
     collision: CollisionVerdict | None = None  # who hit whom at the first contact, if any
 
 
+EXCHANGES = ("sequential", "jacobi")
+"""When the vehicle gets the driver's command: ``sequential``, in the step the command was
+computed (the default); ``jacobi``, one step later, as an FMI master that exchanges signals
+between FMUs at the end of each communication step applies a planner FMU's command
+(:mod:`testbench.fmi.engine`). The first step's command is then zero steering and pedals."""
+
+
 class CoSimulation:
-    """One closed-loop run of ``scenario`` with ``planner``, ``vehicle`` and a driver."""
+    """One closed-loop run of ``scenario`` with ``planner``, ``vehicle`` and a driver; the
+    command reaches the vehicle as ``exchange`` says (:data:`EXCHANGES`)."""
 
     def __init__(self, scenario: Scenario, planner: Planner, vehicle: Vehicle,
-                 controller: str) -> None:
+                 controller: str, exchange: str = "sequential") -> None:
+        if exchange not in EXCHANGES:
+            raise ValueError(f"exchange {exchange!r}: expected one of {', '.join(EXCHANGES)}")
+        self.exchange = exchange
         self.scenario = scenario
         self.planner = planner
         self.vehicle = vehicle
@@ -103,22 +105,14 @@ class CoSimulation:
         n_steps = round(sc.duration * sc.rates.controller_hz)
         traffic = Traffic(sc.targets, road, sc.traffic)
         ego = EgoController(sc, self.planner, geo, self.controller, road)
-        monitors = make_monitors(road, geo, sc.monitors, sc.goal)
-        n_t = len(traffic.targets)
+        targets = traffic.targets
+        referee = Referee(sc, road, geo, targets)
+        n_t = len(targets)
         # one tuple per step (a list append costs a fraction of an array row's assignment)
         log: list[tuple[float, ...]] = []
         target_log: list[tuple[float, float, float, float, float]] = []  # n_t rows per step
-        centre_offset = 0.5 * (geo.cg_to_front - geo.cg_to_rear)
-        ego_length = geo.cg_to_front + geo.cg_to_rear
-        ego_width = geo.width
-        targets = traffic.targets
-        ego_radius = circumradius(ego_length, geo.width)
-        target_shapes = [(target.spec.length, target.spec.width,
-                          circumradius(target.spec.length, target.spec.width))
-                         for target in targets]
+        ego_length, ego_width = referee.ego_length, referee.ego_width
         speed_ctl, minimal_risk = ego.speed, ego.minimal_risk
-        min_gap = math.inf
-        collisions = 0
         collision: CollisionVerdict | None = None
         status, message = "completed", f"simulated {sc.duration:g} s"
         rows = 0
@@ -129,6 +123,8 @@ class CoSimulation:
             l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
             out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
                                              rth + sc.ego.heading, sc.ego.start_speed))
+            applied = VehicleInputs(0.0, 0.0, 0.0)  # jacobi: the previous step's command
+            jacobi = self.exchange == "jacobi"
             for k in range(n_steps + 1):
                 t = k * dt
                 bad = out.first_non_finite()
@@ -139,42 +135,23 @@ class CoSimulation:
                 inputs = ego.step(t, out, targets)
                 x, y, yaw, vx = out.x, out.y, out.yaw, out.vx
                 s, l = ego.s, ego.l
-                ex, ey = x + centre_offset * math.cos(yaw), y + centre_offset * math.sin(yaw)
-                hit: int | None = None  # the first target touching the ego
-                for j, (target, (length, width, radius)) in enumerate(
-                        zip(targets, target_shapes, strict=True)):
-                    tx, ty, tyaw = target.x, target.y, target.yaw
-                    if centre_bound(ex, ey, ego_radius, tx, ty, radius) < min_gap:
-                        gap, touching = separation(Footprint(ex, ey, yaw, ego_length, ego_width),
-                                                   Footprint(tx, ty, tyaw, length, width))
-                        min_gap = min(min_gap, gap)
-                        if touching and hit is None:
-                            hit = j
-                    target_log.append((tx, ty, tyaw, target.s, target.l))
+                ex, ey = referee.centre(out)
+                target_log.extend([(target.x, target.y, target.yaw, target.s, target.l)
+                                   for target in targets])
                 log.append((t, x, y, yaw, vx, out.vy, out.yaw_rate, out.ax, out.ay,
                             inputs.steering_wheel_angle, out.road_wheel_angle, s, l,
                             inputs.accel_pedal, inputs.brake_pedal, ego.error,
                             float(speed_ctl.gap_active), speed_ctl.command,
                             float(minimal_risk.active)))
                 rows = k + 1
-                if hit is not None:
-                    collisions = 1
-                    collision = self._judge_collision(
-                        t, Footprint(ex, ey, yaw, ego_length, ego_width), out, s,
-                        centre_offset, targets[hit], target_shapes[hit][:2])
-                    status, message = "collision", collision.message()
-                    break
-                sample = EgoSample(t, out, s, l, ego.pose[2])
-                verdict = None
-                for monitor in monitors:
-                    verdict = monitor.check(sample)
-                    if verdict is not None:
-                        break
+                verdict = referee.step(t, out, s, l, ego.pose[2], ex, ey)
                 if verdict is not None:
-                    status, message = verdict.status, verdict.message
+                    status, message, collision = verdict.status, verdict.message, verdict.collision
                     break
                 if k == n_steps:
                     break
+                if jacobi:
+                    applied, inputs = inputs, applied
                 out = vehicle.step(t + dt, inputs)
                 traffic.step(t, dt, s, MovingBox(ex, ey, yaw, ego_length, ego_width, vx))
         except KeyboardInterrupt:
@@ -200,30 +177,9 @@ class CoSimulation:
             target_sizes=np.array([[t.spec.length, t.spec.width] for t in traffic.targets],
                                   dtype=float).reshape(-1, 2),
             target_log=targets_table, snapshots=ego.snapshots, cycles=ego.cycles,
-            collisions=collisions, collision=collision, min_gap=min_gap,
+            collisions=int(collision is not None), collision=collision,
+            min_gap=referee.min_gap,
             sim_time=max(rows - 1, 0) * dt,
             wall_time=wall, cpu_time=cpu,
-            monitor_metrics={k: v for m in monitors for k, v in m.peaks().items()},
+            monitor_metrics=referee.peaks(),
         )
-
-    def _judge_collision(self, t: float, ego: Footprint, out: VehicleOutputs, s: float,
-                         centre_offset: float, target: Target | PosedTarget,
-                         size: tuple[float, float]) -> CollisionVerdict:
-        """The verdict on the first contact, at time ``t``, of the ego (footprint ``ego``,
-        its centre ``centre_offset`` ahead of the centre of gravity at station ``s``) with
-        ``target`` of ``size`` (length, width): the contact's face from both footprints and
-        world velocities (the ego's at its footprint's centre, the target's along its
-        heading), and whether the ego's four corners lie within one lane that exists at
-        ``s``."""
-        road, c, sn, w = self.road, math.cos(out.yaw), math.sin(out.yaw), out.yaw_rate
-        ego_velocity = (out.vx * c - out.vy * sn - w * centre_offset * sn,
-                        out.vx * sn + out.vy * c + w * centre_offset * c)
-        k = road.pose_at(target.s)[3]
-        speed = math.hypot(target.vs * (1.0 - k * target.l), target.vl)
-        target_velocity = (speed * math.cos(target.yaw), speed * math.sin(target.yaw))
-        footprint = Footprint(target.x, target.y, target.yaw, *size)
-        contact = classify_contact(ego, ego_velocity, footprint, target_velocity)
-        assert contact is not None  # the footprints overlap: the loop found them touching
-        offsets = [road.locate(x, y, s)[1] for x, y in ego.corners()]
-        lanes = [lane.edges for lane in road.lane_list if lane.exists(s, s)]
-        return collision_verdict(t, target.spec.id, contact, within_one_lane(offsets, lanes))
