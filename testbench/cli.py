@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from testbench import scenario as scenarios
 from testbench.config.planners import SHIPPED, folder_name, load_factory
@@ -20,6 +21,10 @@ from testbench.driver.lateral import CONTROLLERS
 from testbench.scenario import Scenario
 from testbench.scenario.profiles import load_profile, shipped_profiles, with_profile
 from testbench.scenario.traffic import TRAFFIC_MODES
+
+if TYPE_CHECKING:
+    from testbench.fmi.engine import SystemSpec
+    from testbench.run import RunOutcome
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 DESCRIPTION = ("Closed-loop testbench for automated-driving path planning: run scenarios, "
@@ -52,7 +57,7 @@ def _progress(label: str) -> Callable[[float, float], None]:
 
 
 def _run_one(scenario: Scenario, planner: str, vehicle_kind: str | None, fmu_map: Path | None,
-             controller: str, out_dir: Path) -> str:
+             controller: str, out_dir: Path, exchange: str = "sequential") -> str:
     from testbench.run import execute
     from vehicle.factory import make_vehicle  # FMPy is loaded only for a run
 
@@ -60,16 +65,51 @@ def _run_one(scenario: Scenario, planner: str, vehicle_kind: str | None, fmu_map
     vehicle = make_vehicle(spec.kind, spec.fmu_map, dict(spec.parameters))
     try:
         outcome = execute(scenario, planner, vehicle, spec.kind, controller, out_dir,
-                          _progress(f"{scenario.name}/{planner}"))
+                          _progress(f"{scenario.name}/{planner}"), exchange)
     finally:
         vehicle.close()
+    _report_outcome(scenario, planner, outcome)
+    return outcome.status
+
+
+def _report_outcome(scenario: Scenario, planner: str, outcome: RunOutcome) -> None:
     m = outcome.metrics
     sys.stderr.write(
         f"{scenario.name}/{planner}: {outcome.status} ({outcome.message}); min gap "
         f"{m['min_gap_m']:.2f} m, plan {m['plan_time_mean_s'] * 1e3:.2f} ms/cycle, "
-        f"real-time factor {m['real_time_factor']:.1f}; written to {out_dir}\n"
+        f"real-time factor {m['real_time_factor']:.1f}; written to {outcome.run_dir}\n"
     )
-    return outcome.status
+
+
+def _system_spec(args: argparse.Namespace, scenario: Scenario) -> SystemSpec:
+    """The system of FMUs for ``scenario`` with the planner, driver and vehicle options of
+    ``args`` (``run --engine libcosim``, ``export --to ssp``): refused, before anything is
+    built, when an option cannot reach the FMUs."""
+    from fmus.build import build_fmu, default_fmu_dir
+    from testbench.fmi.engine import SystemSpec
+    from vehicle.factory import make_vehicle
+    from vehicle.fmu_map import load_mapping
+
+    for flag, given in (("--seed", getattr(args, "seed", None) is not None),
+                        ("--oncoming-lanes", args.oncoming_lanes)):
+        if given:
+            raise UsageError(f"{flag}: the FMUs read the scenario file itself, without "
+                             f"{flag}; expected it only with --engine builtin")
+    vehicle = scenario.vehicle.overridden(args.vehicle, args.fmu_map)
+    if vehicle.kind == "twotrack":
+        raise UsageError("--vehicle twotrack: the Python model is no FMU; expected "
+                         "twotrack-fmu or a path to an .fmu file for a system of FMUs")
+    model = make_vehicle(vehicle.kind, vehicle.fmu_map, dict(vehicle.parameters))
+    geometry, model_name = model.geometry, model.name
+    model.close()
+    fmu = build_fmu() if vehicle.kind == "twotrack-fmu" else Path(vehicle.kind).resolve()
+    name = args.scenario
+    scenario_file = name if name in scenarios.shipped() else str(Path(name).resolve())
+    return SystemSpec(
+        scenario, scenario_file, args.planner, args.planner_profile or "", args.controller,
+        fmu, load_mapping(vehicle.fmu_map) if vehicle.fmu_map is not None else None,
+        tuple(sorted(vehicle.parameters.items())), geometry, default_fmu_dir(), model_name,
+        vehicle.kind)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -145,7 +185,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     load_factory(args.planner)  # an unknown planner is bad input before any work starts
     out = prepare_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name
                           / folder_name(args.planner))
-    status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out)
+    if args.engine == "libcosim":
+        from testbench.fmi.engine import run_libcosim
+
+        spec = _system_spec(args, scenario)
+        outcome = run_libcosim(spec, out)
+        _report_outcome(scenario, args.planner, outcome)
+        return EXIT_OK if outcome.status == "completed" else EXIT_RUN_FAILED
+    status = _run_one(scenario, args.planner, args.vehicle, args.fmu_map, args.controller, out,
+                      args.exchange)
     return EXIT_OK if status == "completed" else EXIT_RUN_FAILED
 
 
@@ -245,8 +293,9 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
 
 
 def cmd_fmu(args: argparse.Namespace) -> int:
-    """Build the bundled FMU, or check an FMU against the vehicle interface."""
-    from fmus.build import build_fmu
+    """Build the bundled FMU, a planner FMU or a scenario's traffic FMU, or check an FMU
+    against the vehicle interface."""
+    from fmus.build import build_fmu, default_fmu_dir
     from vehicle.fmu_check import check_fmu
     from vehicle.fmu_map import load_mapping
 
@@ -254,11 +303,27 @@ def cmd_fmu(args: argparse.Namespace) -> int:
         path = build_fmu(force=args.force)
         print(path)
         return EXIT_OK
+    if args.fmu_command == "build-planner":
+        from testbench.fmi.planner import PlannerBuild, build_planner_fmu
+
+        build = PlannerBuild(args.planner, args.planner_profile or "", args.controller,
+                             args.max_targets, args.path_points)
+        out = args.out or default_fmu_dir() / f"planner_{folder_name(args.planner)}_" \
+                                              f"{args.controller}.fmu"
+        print(build_planner_fmu(build, out, force=args.force))
+        return EXIT_OK
+    if args.fmu_command == "build-traffic":
+        from testbench.fmi.traffic import build_traffic_fmu  # pythonfmu only when needed
+
+        out = args.out or default_fmu_dir() / f"traffic_{Path(args.scenario).stem}.fmu"
+        print(build_traffic_fmu(out, args.scenario, args.traffic or "", args.max_targets,
+                                force=args.force))
+        return EXIT_OK
     fmu = Path(args.fmu)
     if not fmu.is_file():
         raise UsageError(f"{fmu}: file not found; expected an FMI 2.0 .fmu file")
     mapping = load_mapping(args.fmu_map) if args.fmu_map is not None else None
-    problems = check_fmu(fmu, mapping)
+    problems = check_fmu(fmu, mapping, counterpart=args.role == "planner")
     for problem in problems:
         print(f"{fmu}: {problem}")
     if problems:
@@ -270,6 +335,15 @@ def cmd_fmu(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """A TOML scenario (or a run folder of one) as a CommonRoad scenario file, or a run of a
     CommonRoad scenario as a CommonRoad solution file."""
+    if args.to == "ssp":
+        from testbench.fmi.engine import testbench_system
+        from testbench.fmi.ssp import write_ssp
+
+        scenario = _with_traffic(_with_profile(_load(args.scenario, args.oncoming_lanes),
+                                               args.planner_profile), args.traffic)
+        out = write_ssp(testbench_system(_system_spec(args, scenario)), Path(args.out))
+        sys.stderr.write(f"{args.scenario}: written as SSP system to {out}\n")
+        return EXIT_OK
     if args.to == "commonroad-solution":
         from testbench.commonroad.solution import export_solution  # commonroad-io when needed
 
@@ -356,6 +430,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
     run.add_argument("--out", default=None, help="run folder (default runs/SCENARIO/PLANNER)")
     run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--engine", default="builtin", choices=["builtin", "libcosim"],
+                     help="what steps the closed loop: the built-in loop, or libcosim "
+                          "running the vehicle, planner and traffic FMUs (default builtin)")
+    run.add_argument("--exchange", default="sequential", choices=["sequential", "jacobi"],
+                     help="built-in loop: the vehicle applies each command in the step it "
+                          "was computed (sequential), or one step later as an FMI master "
+                          "does (jacobi; what --engine libcosim does); default sequential")
     run.set_defaults(func=cmd_run)
 
     compare = sub.add_parser("compare", help="both planners on each scenario + report")
@@ -383,10 +464,17 @@ def build_parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export", help="a TOML scenario or run folder as a CommonRoad file")
     export.add_argument("scenario", help="shipped name, TOML file, or a run folder of one (then "
                                          "the targets' driven trajectories are written)")
-    export.add_argument("--to", required=True, choices=["commonroad", "commonroad-solution"],
-                        help="output format: a CommonRoad scenario, or the ego's driven "
-                             "trajectory of a run of a CommonRoad scenario as a solution")
-    export.add_argument("out", help="output .xml file")
+    export.add_argument("--to", required=True,
+                        choices=["commonroad", "commonroad-solution", "ssp"],
+                        help="output format: a CommonRoad scenario, the ego's driven "
+                             "trajectory of a run of a CommonRoad scenario as a solution, or "
+                             "the scenario's closed loop as an SSP system of FMUs")
+    export.add_argument("out", help="output .xml file (.ssp for --to ssp)")
+    export.add_argument("--planner", default="proposed", help="--to ssp: the planner FMU's "
+                                                              "planner (default proposed)")
+    export.add_argument("--controller", default="stanley", choices=list(CONTROLLERS),
+                        help="--to ssp: the planner FMU's lateral controller")
+    vehicle_options(export)
     export.set_defaults(func=cmd_export)
 
     sweep = sub.add_parser("sweep", help="many runs from a sweep file, on Dask distributed")
@@ -429,9 +517,29 @@ def build_parser() -> argparse.ArgumentParser:
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)
     build = fmu_sub.add_parser("build", help="build the bundled two-track FMU")
     build.add_argument("--force", action="store_true")
+    planner_fmu = fmu_sub.add_parser(
+        "build-planner", help="build a planner with the testbench's driver as an FMU")
+    planner_fmu.add_argument("--planner", default="proposed",
+                             help="a registered planner or package.module:Factory")
+    planner_fmu.add_argument("--planner-profile", default=None, metavar="NAME|PATH",
+                             help="the default of the FMU's planner_profile parameter")
+    planner_fmu.add_argument("--controller", default="stanley", choices=list(CONTROLLERS))
+    planner_fmu.add_argument("--max-targets", type=_positive(int), default=32)
+    planner_fmu.add_argument("--path-points", type=_positive(int), default=20)
+    planner_fmu.add_argument("--out", type=Path, default=None)
+    planner_fmu.add_argument("--force", action="store_true")
+    traffic = fmu_sub.add_parser("build-traffic", help="build a scenario's traffic FMU")
+    traffic.add_argument("scenario")
+    traffic.add_argument("--traffic", choices=TRAFFIC_MODES, default=None)
+    traffic.add_argument("--max-targets", type=int, default=32)
+    traffic.add_argument("--out", type=Path, default=None)
+    traffic.add_argument("--force", action="store_true")
     check = fmu_sub.add_parser("check", help="check an FMU against the vehicle interface")
     check.add_argument("fmu")
     check.add_argument("--fmu-map", type=Path, default=None)
+    check.add_argument("--role", choices=["vehicle", "planner"], default="vehicle",
+                       help="check the FMU as the vehicle, or as its counterpart (a planner "
+                            "FMU: the vehicle's outputs in, its inputs out); default vehicle")
     fmu.set_defaults(func=cmd_fmu)
     return parser
 

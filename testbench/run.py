@@ -16,7 +16,13 @@ from planner.records import PlanStatus
 from testbench.config.planners import default_config, load_factory
 from testbench.measures import metrics as run_metrics
 from testbench.scenario import Scenario
-from testbench.sim.cosim import LOG_COLUMNS, TARGET_LOG_FIELDS, CoSimulation, Progress, SimResult
+from testbench.sim.cosim import (
+    LOG_COLUMNS,
+    TARGET_LOG_FIELDS,
+    CoSimulation,
+    Progress,
+    SimResult,
+)
 from testbench.sim.planner_guard import GuardConfig, GuardedPlanner
 from testbench.sim.runfolder import (
     PLAN_TIMES_COLUMNS,
@@ -140,25 +146,55 @@ def execute(
     controller: str,
     out_dir: Path,
     progress: Progress | None = None,
+    exchange: str = "sequential",
 ) -> RunOutcome:
-    """Simulate and write the run folder ``out_dir`` (created if needed)."""
+    """Simulate in the built-in loop and write the run folder ``out_dir`` (created if
+    needed); ``exchange``: when the vehicle gets each command
+    (:data:`testbench.sim.cosim.EXCHANGES`)."""
     planner, planner_config = make_planner(planner_kind, scenario, vehicle.geometry)
-    result = CoSimulation(scenario, planner, vehicle, controller).run(progress)
-    metrics = run_metrics.compute(result, scenario.road(), vehicle.geometry)
+    result = CoSimulation(scenario, planner, vehicle, controller, exchange).run(progress)
+    return write_run(out_dir, scenario, result, RunLabels(
+        planner_kind, planner_config, vehicle.name, vehicle_label, vehicle.geometry,
+        controller, "builtin", exchange))
+
+
+@dataclass(frozen=True)
+class RunLabels:
+    """What run.json says ran: the planner (kind and config), the vehicle (its model's name,
+    the kind asked for, its geometry), the driver's lateral controller, the engine that
+    stepped the system and the command exchange (:data:`testbench.sim.cosim.EXCHANGES`)."""
+
+    planner_kind: str
+    planner_config: Any
+    vehicle_name: str
+    vehicle_label: str
+    geometry: VehicleGeometry
+    controller: str
+    engine: str
+    exchange: str
+
+
+def write_run(out_dir: Path, scenario: Scenario, result: SimResult,
+              labels: RunLabels) -> RunOutcome:
+    """Compute the metrics of ``result`` and write the run folder ``out_dir``."""
+    metrics = run_metrics.compute(result, scenario.road(), labels.geometry)
     metrics["planner_error_cycles"], first_error = guard_summary(result)
     goal_reached, goal_time = goal_outcome(scenario, result)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / RUN_JSON, {
-        "scenario": scenario.name, "planner": planner_kind, "vehicle": vehicle_label,
-        "controller": controller, "status": result.status, "traffic": scenario.traffic,
+        "scenario": scenario.name, "planner": labels.planner_kind,
+        "vehicle": labels.vehicle_label, "controller": labels.controller,
+        "engine": labels.engine, "exchange": labels.exchange,
+        "status": result.status, "traffic": scenario.traffic,
         "message": result.message,
         "planner_error": first_error, "goal_reached": goal_reached, "goal_time_s": goal_time,
         **collision_fields(result),
         "config": {
             "scenario": _scenario_config(scenario),
-            "planner": dataclasses.asdict(planner_config),
+            "planner": dataclasses.asdict(labels.planner_config),
             "controller": dataclasses.asdict(scenario.controller),
-            "vehicle": {"name": vehicle.name, "geometry": dataclasses.asdict(vehicle.geometry)},
+            "vehicle": {"name": labels.vehicle_name,
+                        "geometry": dataclasses.asdict(labels.geometry)},
         },
         "versions": package_versions(),
         "timing_metrics": list(run_metrics.TIMING_METRICS),

@@ -1,4 +1,6 @@
-"""Check that an FMU can serve as the testbench vehicle under a signal mapping."""
+"""Check that an FMU can serve as the testbench vehicle under a signal mapping, or as its
+counterpart: a driver (the testbench's planner FMU, or a user's) whose inputs are the
+vehicle's outputs and whose outputs are the vehicle's inputs."""
 
 from __future__ import annotations
 
@@ -16,11 +18,18 @@ _EXPECTED = {
 }
 
 
-def check_fmu(path: Path, mapping: FmuMapping | None = None) -> list[str]:
-    """Human-readable problems that stop ``path`` from working as the vehicle (empty: ok).
+_COUNTERPART = {"input": "output", "output": "input"}
+
+
+def check_fmu(path: Path, mapping: FmuMapping | None = None,
+              counterpart: bool = False) -> list[str]:
+    """Human-readable problems that stop ``path`` from working as the vehicle, or with
+    ``counterpart`` as the vehicle's counterpart (empty: ok).
 
     Checks that the file is a readable FMI 2.0 co-simulation FMU and that every mapped
-    signal exists as a Real variable of the right causality and variability.
+    signal exists as a Real variable of the right causality and variability: for a
+    counterpart, each vehicle output as an input and each vehicle input as an output (the
+    initial-state parameters are the vehicle's alone).
     """
     mapping = mapping or DEFAULT_MAPPING
     try:
@@ -36,7 +45,10 @@ def check_fmu(path: Path, mapping: FmuMapping | None = None) -> list[str]:
     if problems:
         return problems
     variables = {v.name: v for v in md.modelVariables}
-    for kind, signal, smap in mapping.signals():
+    for vehicle_kind, signal, smap in mapping.signals():
+        if counterpart and vehicle_kind == "initial":
+            continue
+        kind = _COUNTERPART[vehicle_kind] if counterpart else vehicle_kind
         label = f"{kind} {signal}"
         var = variables.get(smap.name)
         if var is None:

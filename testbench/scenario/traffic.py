@@ -223,9 +223,11 @@ class PosedTarget:
         self.x = self.y = self.yaw = self.s = self.l = self.vs = self.vl = math.nan
         self._s_hint = None
 
-    def _set_pose(self, x: float, y: float, yaw: float, speed: float) -> None:
-        """In the scene at centre (``x``, ``y``), heading ``yaw``, ``speed`` along it; the
-        Frenet pose by projection on the road, the Frenet velocity from the speed."""
+    def _set_pose(self, x: float, y: float, yaw: float, speed: float,
+                  slip: float = 0.0) -> None:
+        """In the scene at centre (``x``, ``y``), heading ``yaw``, ``speed`` along the course
+        ``yaw + slip``; the Frenet pose by projection on the road, the Frenet velocity from
+        the speed."""
         self.present = True
         self.x, self.y, self.yaw = x, y, yaw
         if self._s_hint is None:
@@ -233,8 +235,9 @@ class PosedTarget:
             self._s_hint = float(s[0])
         self.s, self.l, (_, _, th, k, _) = self.road.locate(self.x, self.y, self._s_hint)
         self._s_hint = self.s
-        self.vs = speed * math.cos(self.yaw - th) / (1.0 - k * self.l)
-        self.vl = speed * math.sin(self.yaw - th)
+        course = self.yaw + slip if slip else self.yaw
+        self.vs = speed * math.cos(course - th) / (1.0 - k * self.l)
+        self.vl = speed * math.sin(course - th)
 
     def track(self) -> ObstacleTrack:
         """The target as the planner sees it, from its current state."""
@@ -285,22 +288,25 @@ class SeenTarget(PosedTarget):
     """A target as another simulator reports it (the planner FMU's ``target[i]`` inputs):
     each step :meth:`see` sets its world pose, speed along its heading and footprint. A slot
     reported invalid, or with a non-finite value or an empty footprint, is not in the
-    scene."""
+    scene. ``spec`` names the target (default: after its slot) and gives its footprint
+    until a report changes it."""
 
-    def __init__(self, slot: int, road: Road) -> None:
-        self.spec = SeenSpec(f"target[{slot}]", math.nan, math.nan)
+    def __init__(self, slot: int, road: Road, spec: SeenSpec | None = None) -> None:
+        self.spec = spec if spec is not None else SeenSpec(f"target[{slot}]", math.nan,
+                                                           math.nan)
         super().__init__(road)
 
-    def see(self, valid: bool, x: float, y: float, yaw: float, speed: float, length: float,
-            width: float) -> None:
-        """This step's report of the slot."""
-        if not (valid and all(map(math.isfinite, (x, y, yaw, speed)))
+    def see(self, valid: bool, x: float, y: float, yaw: float, vx: float, vy: float,
+            length: float, width: float) -> None:
+        """This step's report of the slot: centre, heading, velocity in the target's body
+        frame (``vx`` along its heading, ``vy`` to its left) and footprint."""
+        if not (valid and all(map(math.isfinite, (x, y, yaw, vx, vy)))
                 and length > 0.0 and width > 0.0 and math.isfinite(length + width)):
             self._vacate()
             return
         if (length, width) != (self.spec.length, self.spec.width):
             self.spec = SeenSpec(self.spec.id, length, width)
-        self._set_pose(x, y, yaw, speed)
+        self._set_pose(x, y, yaw, math.hypot(vx, vy), math.atan2(vy, vx) if vy else 0.0)
 
 
 TRAFFIC_MODES = ("replay", "reactive")

@@ -27,6 +27,7 @@ LAYERS: dict[str, int] = {
     "testbench.run": 6,
     "testbench.campaigns": 7,
     "testbench.bench": 7,
+    "testbench.fmi": 7,
     "testbench.cli": 8,
     "testbench.planners": 8,  # the old path's re-export, for one release: nothing imports it
 }
