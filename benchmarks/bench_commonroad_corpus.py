@@ -19,7 +19,9 @@ counts and the acceptance criteria, each met or not:
 
 * no traceback (sweep status ``error`` of any run, or the reader raising on a file) and
   no refused file;
-* every CommonRoad run reaches its end or its goal (status ``completed``, or goal reached);
+* every CommonRoad run reaches its end or its goal (status ``completed``, or goal reached),
+  counted over all runs and over the reactive ones (a replayed car cannot brake for the ego,
+  so in replay a run can end rear-ended, not at fault);
 * reactive traffic: no collision with the ego at fault, and the goal reached in >= 80 % of
   the runs whose goal is reachable (a goal time window that opens before the recording
   ends);
@@ -129,6 +131,8 @@ def acceptance(corpus: Corpus, rows: Sequence[Row]) -> list[Check]:
     reactive = [r for r in files if r["traffic"] == "reactive"]
     errors = sum(r["status"] == "error" for r in rows) + len(corpus.crashed)
     ended = sum(r["status"] == "completed" or r.get("goal_reached") is True for r in files)
+    reactive_ended = sum(r["status"] == "completed" or r.get("goal_reached") is True
+                         for r in reactive)
     at_fault = sum(r.get("at_fault") is True for r in reactive)
     goals = [r for r in reactive if corpus.reachable[r["scenario"]]]
     reached = sum(r.get("goal_reached") is True for r in goals)
@@ -142,6 +146,9 @@ def acceptance(corpus: Corpus, rows: Sequence[Row]) -> list[Check]:
         Check("refused files (exit 2) = 0", str(len(corpus.refused)), not corpus.refused),
         Check("CommonRoad runs reaching their end or goal = all", f"{ended} of {len(files)}",
               bool(files) and ended == len(files)),
+        Check("reactive: runs reaching their end or goal = all",
+              f"{reactive_ended} of {len(reactive)}",
+              bool(reactive) and reactive_ended == len(reactive)),
         Check("reactive: at-fault collisions = 0", str(at_fault), at_fault == 0),
         Check(f"reactive: goal reached >= {GOAL_SHARE:.0%} of reachable goals",
               f"{reached} of {len(goals)}" + (f" ({reached / len(goals):.0%})" if goals else ""),

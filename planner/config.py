@@ -388,6 +388,29 @@ class StitchConfig:
 
 
 @dataclass(frozen=True)
+class GoalConfig:
+    """Goal-directed lane choice (not in the paper; both planners, :mod:`planner.goal`).
+
+    While the goal (:class:`planner.records.GoalRegion`) begins within ``lane_distance`` [m]
+    ahead of the ego, the ego has not passed its last station and its time window has not
+    closed, the goal's lane is the reference lane: the paper's ``l_0`` of C_p (eq. 7), the
+    baseline's ``reference_l`` (passing on the right stays refused right of the lower of the
+    goal's lane and the ego's own reference lane). 300 m is 10 s at 110 km/h, time for a
+    lane change or two and for finding a gap; on the recorded corpus it is the whole run. 0
+    turns it off: the reference lane is the scenario's, as in the paper.
+    """
+
+    lane_distance: float = 300.0
+
+    def __post_init__(self) -> None:
+        value = self.lane_distance
+        if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+            raise PlannerInputError(
+                f"GoalConfig.lane_distance is {value!r}; expected a finite number >= 0"
+            )
+
+
+@dataclass(frozen=True)
 class ProposedConfig:
     """Everything the proposed planner is configured by."""
 
@@ -401,6 +424,7 @@ class ProposedConfig:
     curvature: CurvatureConfig = field(default_factory=CurvatureConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
     stitch: StitchConfig = field(default_factory=StitchConfig)
+    goal: GoalConfig = field(default_factory=GoalConfig)
 
     def look_ahead(self, ds: float) -> float:
         """Length [m] the grid must cover with MPC step ``ds``: the corridor's 2 Np Δs plus

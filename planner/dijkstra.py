@@ -54,11 +54,22 @@ class SearchResult:
         return float(self.dist[-1].min())
 
 
-def cell_penalty(l: FloatArray, l0: float, cost: CostConfig) -> FloatArray:
-    """C_p of eq. 7 for cells at lateral offsets ``l`` (``l0`` = reference lane centre)."""
+def cell_penalty(
+    l: FloatArray, l0: float, cost: CostConfig, right_l0: float | None = None
+) -> FloatArray:
+    """C_p of eq. 7 for cells at lateral offsets ``l`` (``l0`` = reference lane centre).
+
+    ``right_l0`` (not in the paper; None: ``l0``): where it lies right of ``l0``, the cells
+    between it and ``l0`` cost ``penalty_left`` instead of ``penalty_right``, which then
+    applies right of ``right_l0`` only. With a goal's lane left of the ego's reference lane
+    as ``l0`` (:mod:`planner.goal`), that reference lane as ``right_l0`` keeps the ego's
+    lanes between them a mild detour, not the 1e5 of a pass on the right, which made the
+    rough path cross into the goal's lane at the steepest slope the grid allows."""
     penalty = np.full(l.shape, cost.penalty_center)
     penalty[l > l0 + cost.center_band] = cost.penalty_left
-    penalty[l < l0 - cost.center_band] = cost.penalty_right
+    floor = l0 if right_l0 is None else min(l0, right_l0)
+    penalty[(l < l0 - cost.center_band) & (l >= floor - cost.center_band)] = cost.penalty_left
+    penalty[l < floor - cost.center_band] = cost.penalty_right
     return penalty
 
 
@@ -92,12 +103,15 @@ def backtrack(dist: FloatArray, parent: IntArray) -> IntArray | None:
     return np.array(cells, dtype=np.int64)
 
 
-def entry_costs(l: FloatArray, l0: float, cost: CostConfig, max_cells: int) -> FloatArray:
+def entry_costs(
+    l: FloatArray, l0: float, cost: CostConfig, max_cells: int, right_l0: float | None = None
+) -> FloatArray:
     """``entry[j, m]``: C = C_b + C_p (eqs. 5-7) of entering lateral cell j from cell
-    ``j + m - max_cells`` of the station before (m = 0 .. 2 max_cells)."""
+    ``j + m - max_cells`` of the station before (m = 0 .. 2 max_cells); ``right_l0``:
+    :func:`cell_penalty`."""
     # offsets -k .. k: a source to the right (larger index) of the target is a move left
     move = np.array([cost.right] * max_cells + [cost.straight] + [cost.left] * max_cells)
-    return move[None, :] + cell_penalty(l, l0, cost)[:, None]
+    return move[None, :] + cell_penalty(l, l0, cost, right_l0)[:, None]
 
 
 def relax_layers_numpy(
@@ -135,13 +149,15 @@ def relax_layers_numpy(
 
 
 def search_layered(
-    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
+    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int,
+    right_l0: float | None = None,
 ) -> SearchResult:
     """Layer-by-layer relaxation (eq. 8) and the backtracked path (eqs. 9-10), see the module
     docstring: compiled where the kernels are built (:mod:`planner.compiled`), else
-    :func:`relax_layers_numpy` and :func:`backtrack` (the same bits)."""
+    :func:`relax_layers_numpy` and :func:`backtrack` (the same bits); ``right_l0``:
+    :func:`cell_penalty`."""
     _check(occupied, start, max_cells)
-    entry = entry_costs(l, l0, cost, max_cells)
+    entry = entry_costs(l, l0, cost, max_cells, right_l0)
     lib = compiled.library()
     if lib is None:
         dist, parent = relax_layers_numpy(occupied, entry, start, max_cells)
@@ -157,7 +173,8 @@ def search_layered(
 
 
 def search_heap(
-    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int
+    occupied: BoolArray, l: FloatArray, start: int, l0: float, cost: CostConfig, max_cells: int,
+    right_l0: float | None = None,
 ) -> SearchResult:
     """Textbook Dijkstra with a binary heap (eq. 8), the reference for :func:`search_layered`.
 
@@ -166,7 +183,7 @@ def search_heap(
     """
     _check(occupied, start, max_cells)
     n_s, n_l = occupied.shape
-    penalty = cell_penalty(l, l0, cost)
+    penalty = cell_penalty(l, l0, cost, right_l0)
     dist = np.full((n_s, n_l), np.inf)
     parent = np.full((n_s, n_l), -1, dtype=np.int64)
     dist[0, start] = 0.0

@@ -14,7 +14,9 @@ Each cycle the MPC step Δs follows the ego speed (:meth:`MpcConfig.step`), the 
 (2 Np + 1/2) Δs with a longitudinal step that follows Δs (:meth:`GridConfig.step`, by default
 Δs / 2) and a lateral move per station scaled to keep the same maximum slope
 (:meth:`GridConfig.lateral_cells`), and the MPC starts from the state given by the stitching
-rule (:mod:`planner.stitching`).
+rule (:mod:`planner.stitching`). With a goal (``PlanningInput.goal``) the goal's lane is the
+cycle's reference lane ``l_0`` of eq. 7 as the goal approaches (:mod:`planner.goal`; not in
+the paper).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from planner.config import EgoGeometry, ProposedConfig
 from planner.corridor import build_corridor
 from planner.dijkstra import SearchResult, search_layered
 from planner.fallback import blend_length, joined_to_ego, keep_lane_path, shifted_previous
+from planner.goal import goal_layout
 from planner.grid import build_grid
 from planner.mpc import CondensedMpc, RecedingResult, condense, receding_horizon
 from planner.obstacles import Prediction
@@ -131,12 +134,13 @@ class ProposedPlanner:
         cfg = self.config
         n, ds = cfg.mpc.horizon, cfg.mpc.step(inp.ego.speed, previous_step(inp.previous))
         t0 = time.perf_counter()
+        lanes = goal_layout(inp, cfg.goal)  # the goal's lane as reference lane, if any
         origin = anchored_start(inp.ego, inp.previous, ds, cfg.stitch)
-        prediction = Prediction.of(inp.obstacles, inp.lanes, cfg.prediction)
+        prediction = Prediction.of(inp.obstacles, lanes, cfg.prediction)
         grid = build_grid(
             inp.ego,
             prediction,
-            inp.lanes,
+            lanes,
             cfg.look_ahead(ds),
             cfg.grid.step(ds),
             cfg.grid,
@@ -146,16 +150,21 @@ class ProposedPlanner:
         )
         t1 = time.perf_counter()
         start = int(np.abs(grid.l - origin.x[0]).argmin())
+        # no pass on the right of the goal's lane nor of the ego's own reference lane (its
+        # grid cell: the grid is aligned to the goal's lane, eq. 1)
+        lowest = min(lanes.reference_l, inp.lanes.reference_l)
+        right_l0 = float(grid.l[np.abs(grid.l - lowest).argmin()])
         search = search_layered(
             grid.occupied,
             grid.l,
             start,
-            inp.lanes.reference_l,
+            lanes.reference_l,
             cfg.cost,
             cfg.grid.lateral_cells(grid.ds),
+            right_l0,
         )
         t2 = time.perf_counter()
-        starts_right = grid.l[start] < inp.lanes.reference_l - cfg.cost.center_band
+        starts_right = grid.l[start] < right_l0 - cfg.cost.center_band
         right_pass = (
             cfg.cost.block_right_pass and not starts_right and search.cost >= cfg.cost.penalty_right
         )
@@ -182,7 +191,7 @@ class ProposedPlanner:
         rough = RoughPath(s=grid.s, l=grid.l[search.cells])
         stations = origin.s + ds * np.arange(2 * n + 1)
         corridor = build_corridor(
-            stations, rough, inp.ego, prediction, inp.lanes,
+            stations, rough, inp.ego, prediction, lanes,
             cfg.corridor.window(inp.ego.speed), cfg.safety, cfg.ego.width, float(origin.x[0]),
             continued_corridor(inp.previous, origin), grid.seen, cfg.corridor.cut_release,
             row_reach(cfg.ego, ds),

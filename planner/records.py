@@ -279,15 +279,46 @@ class ReferenceCurvature:
 
 
 @dataclass(frozen=True)
+class GoalRegion:
+    """Where and when the run's goal is to be reached, in the reference line's Frenet frame:
+    stations ``s_min`` .. ``s_max`` and offsets ``l_min`` .. ``l_max`` [m] (the Frenet box
+    of the goal's polygons), during ``t_open`` .. ``t_close`` [s] from the start of the
+    planning cycle (``t_open`` < 0: the window is open). A planner may prefer the goal's lane
+    as the goal approaches (:mod:`planner.goal`)."""
+
+    s_min: float
+    s_max: float
+    l_min: float
+    l_max: float
+    t_open: float = -math.inf
+    t_close: float = math.inf
+
+    def __post_init__(self) -> None:
+        _require_finite(self, ("s_min", "s_max", "l_min", "l_max"))
+        if not (self.s_min <= self.s_max and self.l_min <= self.l_max):
+            raise PlannerInputError(
+                f"GoalRegion: expected s_min <= s_max and l_min <= l_max, got s "
+                f"[{self.s_min}, {self.s_max}], l [{self.l_min}, {self.l_max}]"
+            )
+        if math.isnan(self.t_open) or math.isnan(self.t_close) or self.t_open > self.t_close:
+            raise PlannerInputError(
+                f"GoalRegion: expected t_open <= t_close, got [{self.t_open}, {self.t_close}]"
+            )
+
+
+@dataclass(frozen=True)
 class PlanningInput:
     """Everything a planner needs for one cycle; ``previous`` is the last plan (for fallback).
-    ``curvature`` is the reference line's curvature ahead (None: a straight reference line)."""
+    ``curvature`` is the reference line's curvature ahead (None: a straight reference line);
+    ``goal`` the region the run is to reach (None: no goal, the ego keeps its reference lane
+    as in the paper)."""
 
     ego: EgoFrenetState
     obstacles: tuple[ObstacleTrack, ...]
     lanes: LaneLayout
     previous: Plan | None = None
     curvature: ReferenceCurvature | None = None
+    goal: GoalRegion | None = None
 
     def reference_curvature(self, s: FloatArray) -> FloatArray:
         """The reference line's curvature at stations ``s`` (0 without ``curvature``)."""

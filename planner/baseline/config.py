@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from planner.config import PredictionConfig, StitchConfig
+from planner.config import GoalConfig, PredictionConfig, StitchConfig
 
 
 def _require_positive(record: object, names: tuple[str, ...]) -> None:
@@ -302,3 +302,4 @@ class BaselineConfig:
     qp: PiecewiseJerkConfig = field(default_factory=PiecewiseJerkConfig)
     fallback: FallbackConfig = field(default_factory=FallbackConfig)
     stitching: StitchConfig = field(default_factory=StitchConfig)
+    goal: GoalConfig = field(default_factory=GoalConfig)

@@ -217,13 +217,15 @@ def build_lattice(
     return DpLattice(level_s=levels, samples=samples, refused_below=refused_below)
 
 
-def right_pass_limit(inp: PlanningInput, s: FloatArray, config: BaselineConfig) -> float | None:
-    """The offset below which a DP path passes right of the reference lane, while the rule is
-    on (``DpPathConfig.block_right_pass``), some target's buffered box lies on the road at the
+def right_pass_limit(inp: PlanningInput, s: FloatArray, config: BaselineConfig,
+                     reference: float | None = None) -> float | None:
+    """The offset below which a DP path passes right of the reference lane (the lane centre
+    ``reference``; None: ``inp.lanes.reference_l``), while the rule is on
+    (``DpPathConfig.block_right_pass``), some target's buffered box lies on the road at the
     stations ``s`` (there is something to pass; the proposed planner's grid is fine then) and
     the ego does not start right of the reference lane; else None."""
     dp = config.dp
-    limit = inp.lanes.reference_l - dp.right_band
+    limit = (inp.lanes.reference_l if reference is None else reference) - dp.right_band
     if not dp.block_right_pass or inp.ego.l < limit or not inp.obstacles:
         return None
     boxes = boxes_along_path(

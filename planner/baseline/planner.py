@@ -6,7 +6,8 @@ One cycle: DP path over sampled points joined by quintics (:mod:`.dp_path`, stag
 ``mpc``). The DP levels and the QP's stations (Δs apart) span the same horizon,
 ``max(min_horizon, horizon_time · v)`` rounded up to ``horizon_quantum``. The l term of
 the QP pulls towards the DP path (Apollo's ``path_reference_l`` mode), the end term towards
-the DP path's last l.
+the DP path's last l. With a goal (``PlanningInput.goal``) the goal's lane is the cycle's
+``reference_l`` as the goal approaches (:mod:`planner.goal`; not Apollo's, not the paper's).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from planner.baseline.path_bounds import PathBounds, path_bounds
 from planner.baseline.piecewise_jerk import JerkProblem, PiecewiseJerkSolver, banded_problem
 from planner.baseline.stitching import stitched_input
 from planner.fallback import resample_previous
+from planner.goal import goal_input
 from planner.records import (
     FloatArray,
     Plan,
@@ -90,13 +92,17 @@ class BaselinePlanner:
                 f"BaselinePlanner.plan expected a PlanningInput, got {type(inp).__name__}"
             )
         t0 = time.perf_counter()
+        own_reference = inp.lanes.reference_l
+        inp = goal_input(inp, self.config.goal)
+        # no pass on the right of the goal's lane nor of the ego's own reference lane
+        no_right_of = min(own_reference, inp.lanes.reference_l)
         begin = stitched_input(inp, self.config.stitching, self.config.qp.ds)
         inp, stitched = begin.inp, begin.start.stitched
         start = "from the previous plan" if stitched else "from the measured state"
         s = self.stations(inp, begin.start.s)
         previous = inp.previous.rough if stitched and inp.previous is not None else None
         dp = plan_dp_path(inp, self.config, float(s[-1] - s[0]), self._shapes, begin.start.s,
-                          previous, right_pass_limit(inp, s, self.config))
+                          previous, right_pass_limit(inp, s, self.config, no_right_of))
 
         dp_l, dp_dl, _ = dp.profile(s)
         rough = RoughPath(s=s, l=dp_l)

@@ -1,5 +1,5 @@
-"""Tunable parameters of the driver: lateral controllers, speed control, gap keeping and
-minimal-risk braking.
+"""Tunable parameters of the driver: lateral controllers, speed control (curve speed
+included), gap keeping, minimal-risk and emergency braking.
 
 A scenario's ``[controller]`` table overrides these fields (see docs/scenarios.md). Every
 record checks its own values on construction (finite, and within the range its comment
@@ -28,6 +28,14 @@ class StanleyConfig:
     (m 1564 kg, l_r 1.62 m, L 2.888 m, C_f 2 x 35 kN/rad): 1.253e-2 rad per m/s². Without it
     the cross-track term has to supply it, which takes a steady offset of about 0.35 m on the
     R = 500 m arc at 100 km/h.
+
+    The planners plan the path of the centre of gravity, but Stanley puts the front axle on
+    the path it is given, and in a turn the centre of gravity runs inside the front axle's
+    circle: by ``sqrt(R² + L² - l_r²) - R`` at radius ``R`` (kinematic steering), 0.48 m on
+    a 6.2 m city turn, 6 mm on the R = 500 m arc. With ``cg_on_path`` the cross-track error
+    is taken against the path moved outwards by that much (``R`` from the previewed
+    curvature ``k``), so the centre of gravity follows the path; ``false`` (the default, so
+    the paper scenarios' runs stay as pinned) is the front-axle Stanley.
     """
 
     gain: float = 1.5
@@ -35,6 +43,7 @@ class StanleyConfig:
     yaw_damping: float = 0.08  # [s]
     slip_feedforward: float = 1.253e-2  # [rad s²/m] front-axle slip angle per m/s²
     preview_time: float = 0.5  # [s] curvature averaged over this much travel ahead
+    cg_on_path: bool = False  # the front axle runs outside the path so the CoG stays on it
 
     def __post_init__(self) -> None:
         check_ranges(self, {"gain": 100.0, "softening": 100.0, "preview_time": 10.0},
@@ -178,6 +187,57 @@ class MinimalRiskConfig:
 
 
 @dataclass(frozen=True)
+class CurveConfig:
+    """Curve speed: slow down for the bends of the road along the followed path ahead.
+
+    At each point of the path the driver follows, within ``v² / (2 reach_decel) + window``
+    of the ego (its stopping distance at ``reach_decel``), the speed may be at most
+    ``sqrt(lateral_acceleration / |k|)``, with ``k`` the mean over the ``window`` metres
+    from that point (about a wheelbase) of the road's curvature at the path's lateral
+    offset, ``k_ref / (1 - k_ref l)``: the road's bends, not the planner's own lane changes
+    and swerves (those the planner bounds; braking in them would undo the plan's timing).
+    The wanted acceleration is at most the constant one that reaches each point's limit
+    there, ``(v_max² - v²) / (2 d)`` at the distance ``d`` (``d`` at least 1 m, so a point
+    under the car asks for its limit at once). 3 m/s² is a driver's
+    comfortable cornering in town (a 90° right turn of 6 m radius at 15 km/h);
+    ``enabled = false`` is the driver that keeps its set speed through curves.
+    """
+
+    enabled: bool = True
+    lateral_acceleration: float = 3.0  # [m/s²]
+    window: float = 3.0  # [m]
+    reach_decel: float = 2.0  # [m/s²] the look-ahead is the stopping distance at this
+
+    def __post_init__(self) -> None:
+        check_ranges(self, {"lateral_acceleration": 20.0, "window": 50.0,
+                            "reach_decel": 15.0})
+
+
+@dataclass(frozen=True)
+class EmergencyConfig:
+    """Emergency braking (AEB) beyond the driver's brake-force limit ``SpeedConfig.max_decel``.
+
+    It starts when a target in the ego's path (``GapConfig``'s footprint test, now, not
+    through its hysteresis) closes in faster than the driver's braking can shed: braking at
+    the driver's limits (the command rising from where it is at ``brake_jerk_limit`` to
+    ``max_decel``, then held) would close more than the gap less ``margin`` on the target at
+    its current speed. The brake pedal then goes to full at ``pedal_rate`` and stays there
+    while a target in the path still closes in; the ABS holds the wheels at the tyres' peak
+    (the BMW 5 set: 11.1-11.2 m/s² from 17 m/s on mu = 1, 14.4 m to stop at 5 /s against
+    25.5 m at 7 m/s² behind the 12 m/s³ ramp; vehicle/params.py, README "ABS"). The
+    driver's own limits stay what they are for every other braking (comfort, and a car
+    without ABS). ``enabled = false`` is the driver without it.
+    """
+
+    enabled: bool = True
+    margin: float = 1.0  # [m] gap the driver's own braking must leave, else emergency
+    pedal_rate: float = 5.0  # [1/s] brake pedal rise in an emergency (0 -> 1 in 0.2 s)
+
+    def __post_init__(self) -> None:
+        check_ranges(self, {"pedal_rate": 100.0}, {"margin": 20.0})
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """All driver parameters. ``steering_ratio`` converts road-wheel to steering-wheel angle
     and must match the vehicle (13 for the BMW 5 set)."""
@@ -190,6 +250,8 @@ class ControllerConfig:
     speed: SpeedConfig = field(default_factory=SpeedConfig)
     gap: GapConfig = field(default_factory=GapConfig)
     minimal_risk: MinimalRiskConfig = field(default_factory=MinimalRiskConfig)
+    emergency: EmergencyConfig = field(default_factory=EmergencyConfig)
+    curve: CurveConfig = field(default_factory=CurveConfig)
 
     def __post_init__(self) -> None:
         check_ranges(self, {"steering_ratio": 100.0, "max_steering_wheel_angle": 4.0 * math.pi,

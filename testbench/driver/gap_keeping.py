@@ -122,6 +122,8 @@ class LeaderSelector:
         self._stop: tuple[float, float] | None = None  # (stop station, last request time)
         self._blocking: dict[str, float] = {}  # target id -> last time it explained a stop
         self._passing: dict[str, bool] = {}  # blocking target id -> passed, not braked for
+        # the leaders of the last call that are targets on the path (footprint test, now)
+        self.in_path: list[Leader] = []
 
     def look_ahead(self, speed: float) -> float:
         """Distance within which targets are considered [m]."""
@@ -167,11 +169,15 @@ class LeaderSelector:
                 ) -> list[Leader]:
         """Every obstacle the ego must keep a gap to at time ``t`` (``rear_threat``: a target
         closes in from behind, see :func:`closing_from_behind`). ``followed`` is the path the
-        driver follows when it is not the plan's (minimal-risk lane hold)."""
+        driver follows when it is not the plan's (minimal-risk lane hold). Those of them that
+        are targets whose footprint overlaps that path now (not through the hysteresis, nor
+        the committed-lane test alone) are also left in :attr:`in_path`, for emergency
+        braking (:class:`testbench.config.controller.EmergencyConfig`)."""
         path = plan.path if followed is None else followed
         c = self.config
         l_rate = self._lateral_rate(t, ego.l)
         out: list[Leader] = []
+        self.in_path = []
         if plan.stop_request and plan.stop_s is not None:
             self._stop = (plan.stop_s, t)
             explained = self._explain_stop(plan.stop_s, targets, ego)
@@ -207,7 +213,8 @@ class LeaderSelector:
                        + c.committed_overlap)
             if in_lane <= c.lateral_overlap + c.release_margin:  # where it can matter
                 in_lane += self._leaving(target, ego, l_rate, gap, targets)
-            engage = (clearance <= c.lateral_overlap and required >= c.engage_decel) or (
+            on_path = clearance <= c.lateral_overlap
+            engage = (on_path and required >= c.engage_decel) or (
                 in_lane <= c.lateral_overlap and required >= c.committed_decel)
             clearance = min(clearance, in_lane)
             if engage or (clearance <= c.lateral_overlap and tid in self._last_in_path):
@@ -218,7 +225,10 @@ class LeaderSelector:
                   and t - self._last_in_path[tid] > c.hold_time):
                 del self._last_in_path[tid]
                 continue
-            out.append(Leader(gap, target.vs, self.braking_bound(gap, ego.speed, target.vs)))
+            leader = Leader(gap, target.vs, self.braking_bound(gap, ego.speed, target.vs))
+            out.append(leader)
+            if on_path:
+                self.in_path.append(leader)
         return out
 
     def _lateral_rate(self, t: float, l: float) -> float:

@@ -59,6 +59,17 @@ class Stanley:
     def __init__(self, geometry: DriverGeometry, config: ControllerConfig) -> None:
         self.geometry = geometry
         self.config = config
+        rear = geometry.wheelbase - geometry.cg_to_front_axle
+        self._offset_squared = geometry.wheelbase**2 - rear * rear  # L² - l_r²
+
+    def off_tracking(self, k: float) -> float:
+        """Where [m] the front axle runs when the centre of gravity follows a path of
+        curvature ``k`` [1/m]: outside it, signed as a lateral error (left of the path
+        positive: negative in a left turn, positive in a right turn),
+        ``sqrt(R² + L² - l_r²) - R`` with ``R = 1/|k|``, written so that it is exact at
+        ``k = 0`` (:class:`testbench.config.controller.StanleyConfig`)."""
+        c2 = self._offset_squared
+        return -c2 * k / (math.sqrt(1.0 + c2 * k * k) + 1.0)
 
     def steer(self, path: TrackedPath, x: float, y: float, yaw: float, speed: float,
               yaw_rate: float) -> float:
@@ -68,6 +79,8 @@ class Stanley:
         fy = y + g.cg_to_front_axle * math.sin(yaw)
         error, heading, _, _, _, k = path.preview(fx, fy, length=max(c.preview_time * speed,
                                                                       1.0))
+        if c.cg_on_path:
+            error -= self.off_tracking(k)
         delta = (
             wrap_angle(heading - yaw)
             - math.atan2(c.gain * error, speed + c.softening)

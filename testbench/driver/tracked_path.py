@@ -103,24 +103,31 @@ class TrackedPath:
         arrays = tuple(np.asarray(a, dtype=float)
                        for a in (path.s, path.x, path.y, path.heading, path.curvature))
         self._start(len(path.x), lambda index: CartesianPath(*(a[index] for a in arrays)),
-                    len(path.x), compiled)
+                    len(path.x), compiled, None)
 
     @classmethod
     def converted(cls, count: int, convert: Callable[[np.ndarray], CartesianPath],
-                  chunk: int, compiled: bool = True) -> TrackedPath:
+                  chunk: int, compiled: bool = True,
+                  lane_curvature: Callable[[np.ndarray], np.ndarray] | None = None
+                  ) -> TrackedPath:
         """A path of ``count`` points given by ``convert(index)`` (the points at the indices
-        of an integer array), converted ``chunk`` points at a time as queries reach them."""
+        of an integer array), converted ``chunk`` points at a time as queries reach them.
+        ``lane_curvature(index)``: the curvature of the road's line at the points' lateral
+        offsets, which :meth:`slow_points` reads instead of the path's own (None: the
+        path's)."""
         path = cls.__new__(cls)
-        path._start(count, convert, chunk, compiled)
+        path._start(count, convert, chunk, compiled, lane_curvature)
         return path
 
     def _start(self, count: int, convert: Callable[[np.ndarray], CartesianPath],
-               chunk: int, compiled: bool) -> None:
+               chunk: int, compiled: bool,
+               lane_curvature: Callable[[np.ndarray], np.ndarray] | None) -> None:
         if count < 2:
             raise ValueError(f"TrackedPath needs at least 2 points, got {count}")
         self._count = count
         self._chunk = max(chunk, 2)
         self._convert = convert
+        self._lane_curvature = lane_curvature
         # the arrays the kernel reads: x, y, heading, along per point; curvature, length and
         # turn per segment
         self._points = np.empty((4, count))
@@ -132,6 +139,7 @@ class TrackedPath:
         self._state_address = ctypes.addressof(self._state)
         self._out = np.empty(6)
         self._out_address = address(self._out)
+        self.stations: list[float] = []  # the road stations the points were made at
         self.x: list[float] = []
         self.y: list[float] = []
         self.heading: list[float] = []
@@ -140,6 +148,7 @@ class TrackedPath:
         self._seg_curvature: list[float] = []
         self._seg_length: list[float] = []
         self._seg_turn: list[float] = []
+        self._slow: tuple[np.ndarray, np.ndarray] | None = None  # slow_points, once asked
         self._extend()
 
     @property
@@ -160,14 +169,16 @@ class TrackedPath:
         part = self._convert(index)
         x, y = np.asarray(part.x, dtype=float), np.asarray(part.y, dtype=float)
         curvature = np.asarray(part.curvature, dtype=float)
+        stations = np.asarray(part.s, dtype=float)
         state = self._state
         if first:
             state.last_curvature = float(curvature[-1])
-            x, y, curvature = x[:-1], y[:-1], curvature[:-1]
+            x, y, curvature, stations = x[:-1], y[:-1], curvature[:-1], stations[:-1]
             heading = np.asarray(part.heading, dtype=float)[:-1]
         else:
             heading = np.asarray(part.heading, dtype=float)
         fresh = slice(m - start, None)  # the points not held yet
+        self.stations += stations[fresh].tolist()
         self.x += x[fresh].tolist()
         self.y += y[fresh].tolist()
         self.heading += heading[fresh].tolist()
@@ -204,6 +215,51 @@ class TrackedPath:
         """Convert chunks until the held points reach distance ``along`` (or the end)."""
         while self.along[-1] < along and self._extend():
             pass
+
+    def along_at(self, station: float) -> float:
+        """Distance along the path [m] of its point at road station ``station`` (linear
+        between points; the ends extrapolated along the first or last segment)."""
+        self._reach_station(station)
+        s, a = self.stations, self.along
+        i = min(max(bisect.bisect_right(s, station) - 1, 0), len(s) - 2)
+        return a[i] + (station - s[i]) * (a[i + 1] - a[i]) / (s[i + 1] - s[i])
+
+    def _reach_station(self, station: float) -> None:
+        """Convert chunks until the held points reach road station ``station`` (or the end)."""
+        while self.stations[-1] < station and self._extend():
+            pass
+
+    def slow_points(self, lateral_acceleration: float, window: float, reach: float,
+                    cap: float) -> tuple[np.ndarray, np.ndarray]:
+        """The points within ``reach`` metres of the path's start whose speed limit
+        ``sqrt(lateral_acceleration / |k|)`` lies below ``cap`` [m/s], ``k`` the mean over
+        the ``window`` metres from the point (trapezoid rule) of the road's curvature at the
+        path's offset (``lane_curvature`` of :meth:`converted`; the path's own curvature
+        where there is none): their distances along the path and their limits squared
+        [m²/s²]. Computed on the first call: a path lives one planning cycle, and the driver
+        asks with the same values every step. Where no point's own curvature reaches
+        ``lateral_acceleration / cap²`` (no window's mean can then), the answer is known
+        before any point is converted: the highway case."""
+        if self._slow is None:
+            lane = (None if self._lane_curvature is None
+                    else self._lane_curvature(np.arange(self._count)))
+            if lane is not None and not (np.abs(lane) * (cap * cap)
+                                         > lateral_acceleration).any():
+                self._slow = np.empty(0), np.empty(0)
+                return self._slow
+            self._reach(reach + window)
+            along = np.array(self.along)
+            k = np.array(self.curvature) if lane is None else lane[:len(along)]
+            turn = np.concatenate(([0.0], np.cumsum(0.5 * (k[1:] + k[:-1])
+                                                    * (along[1:] - along[:-1]))))
+            inside = int(np.searchsorted(along, reach, side="right"))
+            ends = np.minimum(np.searchsorted(along, along[:inside] + window), len(along) - 1)
+            length = along[ends] - along[:inside]
+            mean = np.abs(turn[ends] - turn[:inside]) / np.where(length > 0.0, length, 1.0)
+            limit2 = lateral_acceleration / np.maximum(mean, 1e-12)
+            slow = limit2 < cap * cap
+            self._slow = along[:inside][slow], limit2[slow]
+        return self._slow
 
     def locate(self, px: float, py: float) -> PathPoint:
         """Foot of (px, py), searching from the previous foot: forward while the foot lies
@@ -373,12 +429,21 @@ def resampled_frenet(path: RefinedPath, n: int, n_ext: int, resolution: float) -
 
 def tracked_path(road: Road, path: RefinedPath, resolution: float) -> TrackedPath:
     """The refined ``path`` resampled every ``resolution`` metres, extended by
-    :data:`PATH_EXTENSION` at its end offset, in the world frame."""
+    :data:`PATH_EXTENSION` at its end offset, in the world frame; its curve speed
+    (:meth:`TrackedPath.slow_points`) reads the road's curvature at the path's offset, not
+    the path's own, so the planner's lane changes and swerves do not slow the driver."""
     s0, s1 = float(path.s[0]), float(path.s[-1])
     n = max(2, math.ceil((s1 - s0) / resolution) + 1)
     n_ext = math.ceil(PATH_EXTENSION / resolution)
     frenet = resampled_frenet(path, n, n_ext, resolution)
     s, l, dl, ddl = frenet
+
+    def lane_curvature(index: np.ndarray) -> np.ndarray:
+        """The curvature of the line at the path's offset l from the reference line."""
+        k = road.curvature(s[index])
+        return k / (1.0 - k * l[index])
+
     return TrackedPath.converted(
         n + n_ext, lambda index: road.path_to_cartesian(s[index], l[index], dl[index],
-                                                        ddl[index]), CHUNK)
+                                                        ddl[index]), CHUNK,
+        lane_curvature=lane_curvature)

@@ -217,7 +217,7 @@ def observed_result(scenario: Scenario, geometry: VehicleGeometry, observed: Obs
             break
         s, l = float(columns["s"][k]), float(columns["l"][k])
         ex, ey = referee.centre(out)
-        verdict = referee.step(t, out, s, l, road.pose_at(s)[2], ex, ey)
+        verdict = referee.step(t, out, s, l, road.pose_at(s), ex, ey)
         if verdict is not None:
             n = k + 1
             break

@@ -4,14 +4,21 @@ The goal is reached when the ego (its centre of gravity) satisfies every conditi
 the :class:`GoalState` alternatives at the same instant: time within ``[t_min, t_max]``,
 and, where given, the position inside one of the polygons, the speed within its interval and
 the heading within its interval (modulo 2 pi).
+
+:func:`goal_region` is the goal as the planners see it (``PlanningInput.goal``): the Frenet
+box of the polygons on the road's reference line and the time window relative to now.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from planner.records import GoalRegion
+from testbench.scenario.road import Road
 
 
 def inside_polygon(x: float, y: float, vertices: tuple[tuple[float, float], ...]) -> bool:
@@ -60,3 +67,25 @@ class Goal:
     def reached(self, t: float, x: float, y: float, yaw: float, speed: float) -> bool:
         """True when one alternative is reached by the state (t, x, y, yaw, speed)."""
         return any(g.reached(t, x, y, yaw, speed) for g in self.states)
+
+
+@functools.lru_cache(maxsize=32)
+def frenet_box(state: GoalState, road: Road) -> tuple[float, float, float, float]:
+    """(s_min, s_max, l_min, l_max) [m] of the vertices of ``state``'s polygons in ``road``'s
+    Frenet frame (computed once per state and road: the loop asks every planning cycle)."""
+    points = np.concatenate([np.asarray(p, dtype=float) for p in state.polygons])
+    s, l = road.to_frenet(points[:, 0], points[:, 1])
+    return float(s.min()), float(s.max()), float(l.min()), float(l.max())
+
+
+def goal_region(goal: Goal | None, road: Road, t: float) -> GoalRegion | None:
+    """The goal as a planner sees it at time ``t`` [s]: the first alternative with a position
+    whose time window has not closed, as the Frenet box of its polygons (:func:`frenet_box`)
+    and its window relative to ``t``; None without a goal or without such an alternative."""
+    if goal is None:
+        return None
+    state = next((g for g in goal.states if g.polygons and g.t_max >= t), None)
+    if state is None:
+        return None
+    s_min, s_max, l_min, l_max = frenet_box(state, road)
+    return GoalRegion(s_min, s_max, l_min, l_max, state.t_min - t, state.t_max - t)

@@ -144,7 +144,7 @@ class CoSimulation:
                             float(speed_ctl.gap_active), speed_ctl.command,
                             float(minimal_risk.active)))
                 rows = k + 1
-                verdict = referee.step(t, out, s, l, ego.pose[2], ex, ey)
+                verdict = referee.step(t, out, s, l, ego.pose, ex, ey)
                 if verdict is not None:
                     status, message, collision = verdict.status, verdict.message, verdict.collision
                     break

@@ -54,6 +54,7 @@ from testbench.driver.minimal_risk import MinimalRisk
 from testbench.driver.speed_control import SpeedController
 from testbench.driver.tracked_path import tracked_path
 from testbench.scenario import Scenario
+from testbench.scenario.goal import goal_region
 from testbench.scenario.road import Road, frenet_derivatives
 from testbench.scenario.traffic import PosedTarget, Target
 from testbench.sim.runfolder import PlanSnapshot
@@ -96,7 +97,8 @@ class EgoController:
         self.plan_every = round(rates.controller_hz / rates.planner_hz)
         self.lateral = make_controller(
             controller, DriverGeometry(geometry.wheelbase, geometry.cg_to_front_axle), config)
-        self.speed = SpeedController(config.speed, config.gap, scenario.ego.set_speed)
+        self.speed = SpeedController(config.speed, config.gap, scenario.ego.set_speed,
+                                     config.emergency, config.curve, 1.0 / rates.planner_hz)
         self.selector = LeaderSelector(config.gap, config.speed.max_decel)
         self.minimal_risk = MinimalRisk(config.minimal_risk, 1.0 / rates.planner_hz)
         self.cycles: list[PlanCycle] = []
@@ -139,7 +141,9 @@ class EgoController:
         leaders = self.selector.leaders(t, plan, targets, ego_lon, rear_threat, self.held)
         steer = self.lateral.steer(tracked, x, y, yaw, vx, out.yaw_rate)
         accel, brake = self.speed.pedals(vx, out.ax, self.dt, leaders,
-                                         self.minimal_risk.decel(rear_threat))
+                                         self.minimal_risk.decel(rear_threat),
+                                         self.selector.in_path,
+                                         self.speed.curve_acceleration(vx, tracked, s))
         self.inputs = inputs = VehicleInputs(steer, accel, brake)
         return inputs
 
@@ -168,7 +172,8 @@ class EgoController:
 
     def _plan(self, t: float, out: VehicleOutputs, lanes: LaneLayout,
               tracks: tuple[ObstacleTrack, ...]) -> Plan:
-        """Build the planner input at time ``t`` with the ego at (s, l) and plan (timed)."""
+        """Build the planner input at time ``t`` with the ego at (s, l) and the scenario's
+        goal (:func:`testbench.scenario.goal.goal_region`), and plan (timed)."""
         s, l = self.s, self.l
         _, _, th, k_ref, dk_ref = self.pose
         course = out.yaw + math.atan2(out.vy, out.vx) if out.vx > 0.1 else out.yaw
@@ -180,6 +185,7 @@ class EgoController:
             ego=EgoFrenetState(s, l, dl, ddl, math.hypot(out.vx, out.vy)),
             obstacles=tracks, lanes=lanes, previous=self.plan,
             curvature=ReferenceCurvature(stations, self.road.curvature(stations)),
+            goal=goal_region(self.scenario.goal, self.road, t),
         )
         t0 = time.perf_counter()
         plan = self.planner.plan(inp)

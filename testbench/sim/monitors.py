@@ -12,9 +12,12 @@ Shipped monitors and their limits (:class:`MonitorConfig`, the scenario's ``[mon
 table overrides them):
 
 * :class:`RoadDeparture`, status ``off_road``: a corner of the ego's footprint lies more
-  than ``off_road_margin`` (0.5 m) past the outer edge of the outermost lane. Corners are
-  placed with the heading relative to the road on a locally straight road (the error of that
-  on a curve of radius R is about (4.9 m)² / 2R, below 0.03 m for R >= 400 m).
+  than ``off_road_margin`` (0.5 m) past the outer edge of the outermost lane. Where the road's
+  radius at the ego is ``exact_corner_radius`` (400 m) or more, corners are placed with the
+  heading relative to the road on a locally straight road (the error of that on a curve of
+  radius R is about (4.9 m)² / 2R, below 0.03 m for R >= 400 m); on a tighter curve each
+  corner is projected on the road (a town corner of 4 m radius would otherwise put a car
+  that keeps its lane a metre past the edge).
 * :class:`LossOfControl`, status ``loss_of_control``: the heading relative to the road
   exceeds ``heading_limit`` (0.5 rad, 29 deg), or the body side-slip angle atan(vy / vx)
   exceeds ``slip_limit`` (0.15 rad, 8.6 deg; only above ``slip_min_speed`` = 5 m/s, where it
@@ -45,13 +48,14 @@ COMPLETED, OFF_ROAD, LOSS_OF_CONTROL = "completed", "off_road", "loss_of_control
 
 class EgoSample(NamedTuple):
     """The ego at one controller step: time, vehicle outputs, Frenet pose and the road's
-    heading at ``s``. (A named tuple: one is made every step.)"""
+    heading and curvature at ``s``. (A named tuple: one is made every step.)"""
 
     t: float
     out: VehicleOutputs
     s: float
     l: float
     road_heading: float
+    road_curvature: float
 
 
 @dataclass(frozen=True)
@@ -83,8 +87,11 @@ def heading_error(sample: EgoSample) -> float:
 class RoadDeparture:
     """``off_road`` once the footprint is more than ``margin`` past an outer road edge."""
 
-    def __init__(self, road: Road, geometry: VehicleGeometry, margin: float) -> None:
+    def __init__(self, road: Road, geometry: VehicleGeometry, margin: float,
+                 exact_corner_radius: float = MonitorConfig.exact_corner_radius) -> None:
         self.road = road
+        self.exact_curvature = 1.0 / exact_corner_radius if exact_corner_radius > 0 \
+            else math.inf
         lanes = road.lane_list
         self.l_right = min(lane.edges[0] for lane in lanes)
         self.l_left = max(lane.edges[1] for lane in lanes)
@@ -104,13 +111,24 @@ class RoadDeparture:
 
     def edge_excess(self, sample: EgoSample) -> float:
         """How far the footprint reaches past the nearer outer edge [m] (negative inside)."""
+        l_right, l_left = self.edges(sample.s, sample.l)
+        if abs(sample.road_curvature) > self.exact_curvature:
+            offsets = self.corner_offsets(sample)
+            return max(max(offsets) - l_left, l_right - min(offsets))
         de = heading_error(sample)
         c, sn = math.cos(de), math.sin(de)
         side = self.half_width * abs(c)
         left = max(self.front * sn, -self.rear * sn) + side
         right = max(-self.front * sn, self.rear * sn) + side
-        l_right, l_left = self.edges(sample.s, sample.l)
         return max(sample.l + left - l_left, l_right - (sample.l - right))
+
+    def corner_offsets(self, sample: EgoSample) -> list[float]:
+        """The lateral offsets of the footprint's four corners, each projected on the road."""
+        out = sample.out
+        c, sn = math.cos(out.yaw), math.sin(out.yaw)
+        hw, locate = self.half_width, self.road.locate
+        return [locate(out.x + a * c - b * sn, out.y + a * sn + b * c, sample.s)[1]
+                for a in (self.front, -self.rear) for b in (hw, -hw)]
 
     def check(self, sample: EgoSample) -> EndOfRun | None:
         excess = self.edge_excess(sample)
@@ -184,7 +202,8 @@ def make_monitors(road: Road, geometry: VehicleGeometry, config: MonitorConfig,
                   goal: Goal | None = None) -> list[Monitor]:
     """The monitors the loop consults each step, in order; a goal's last (an ego that
     reaches its goal while leaving the road has left the road)."""
-    monitors: list[Monitor] = [RoadDeparture(road, geometry, config.off_road_margin),
+    monitors: list[Monitor] = [RoadDeparture(road, geometry, config.off_road_margin,
+                                             config.exact_corner_radius),
                                LossOfControl(config)]
     if goal is not None:
         monitors.append(GoalReached(goal))

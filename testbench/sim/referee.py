@@ -86,16 +86,17 @@ class Referee:
         self.min_gap = min_gap
         return hit
 
-    def step(self, t: float, out: VehicleOutputs, s: float, l: float, road_heading: float,
-             ex: float, ey: float) -> Verdict | None:
+    def step(self, t: float, out: VehicleOutputs, s: float, l: float,
+             pose: tuple[float, float, float, float, float], ex: float,
+             ey: float) -> Verdict | None:
         """The verdict of the step at ``t`` (the ego's outputs ``out``, at (``s``, ``l``)
-        where the road heads ``road_heading``, its footprint centred at (``ex``, ``ey``)),
-        or None when the run goes on."""
+        where the road's pose is ``pose``, :meth:`testbench.scenario.road.Road.pose_at`; its
+        footprint centred at (``ex``, ``ey``)), or None when the run goes on."""
         hit = self.contact(ex, ey, out.yaw)
         if hit is not None:
             collision = self.judge(t, out, s, hit)
             return Verdict("collision", collision.message(), collision)
-        sample = EgoSample(t, out, s, l, road_heading)
+        sample = EgoSample(t, out, s, l, pose[2], pose[3])
         for monitor in self.monitors:
             verdict = monitor.check(sample)
             if verdict is not None:

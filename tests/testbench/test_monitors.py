@@ -27,7 +27,7 @@ GEO = VehicleGeometry(length=5.0, width=1.8, cg_to_front=2.0, cg_to_rear=3.0, wh
 def _sample(t=0.0, l=0.0, yaw=0.0, vx=30.0, vy=0.0):
     out = VehicleOutputs(x=0.0, y=l, yaw=yaw, vx=vx, vy=vy, yaw_rate=0.0, ax=0.0, ay=0.0,
                          road_wheel_angle=0.0)
-    return EgoSample(t, out, 100.0, l, 0.0)
+    return EgoSample(t, out, 100.0, l, 0.0, 0.0)
 
 
 def test_edge_excess_of_a_straight_and_a_turned_footprint():
@@ -91,3 +91,41 @@ def test_a_car_that_cannot_steer_leaves_the_curve_and_the_run_says_so(tmp_path, 
     assert run.timeseries["l"][-1] < -0.8
     assert run.info["metrics"]["road_edge_excess_max_m"] == pytest.approx(0.5, abs=0.05)
     assert "left the road" in capsys.readouterr().err
+
+
+def _on_road(road: Road, s: float, l: float, dyaw: float = 0.0) -> EgoSample:
+    x, y, th, k, _ = road.pose_at(s)
+    out = VehicleOutputs(x=x - l * math.sin(th), y=y + l * math.cos(th), yaw=th + dyaw,
+                         vx=5.0, vy=0.0, yaw_rate=0.0, ax=0.0, ay=0.0, road_wheel_angle=0.0)
+    return EgoSample(0.0, out, s, l, th, k)
+
+
+def test_on_a_town_corner_the_corners_are_projected_on_the_road():
+    """A one-lane road (edges +-1.75 m) turning left at R = 6 m, the ego on its centre line
+    heading along it: the front-left corner (2 m ahead, 0.9 m left) lies at
+    6 - hypot(2, 5.1) = 0.5219 m, the rear-right one (3 m behind, 0.9 m right) at
+    6 - hypot(3, 6.9) = -1.5240 m, so the footprint is 1.75 - 1.5240 = 0.2260 m inside the
+    right edge; on a straight road it would be 0.85 m inside."""
+    road = Road((Segment.straight(30.0), Segment.arc(20.0, 1.0 / 6.0),
+                 Segment.straight(30.0)), 1, 3.5)
+    mon = RoadDeparture(road, GEO, 0.5)
+    sample = _on_road(road, 40.0, 0.0)
+    offsets = sorted(mon.corner_offsets(sample))
+    assert offsets == pytest.approx([6 - math.hypot(3, 6.9), 6 - math.hypot(2, 6.9),
+                                     6 - math.hypot(3, 5.1), 6 - math.hypot(2, 5.1)],
+                                    abs=1e-6)
+    assert mon.edge_excess(sample) == pytest.approx(-(1.75 - (math.hypot(3, 6.9) - 6)),
+                                                    abs=1e-6)
+    straight = RoadDeparture(road, GEO, 0.5, exact_corner_radius=0.0)  # 0: never projected
+    assert straight.edge_excess(sample) == pytest.approx(-0.85)
+
+
+def test_projected_and_straight_corners_agree_on_a_gentle_curve():
+    """On R = 1000 m both placements agree to (4.9 m)² / 2R = 0.012 m, turned or not."""
+    road = Road((Segment.arc(400.0, 1e-3),), 2, 3.5)
+    exact = RoadDeparture(road, GEO, 0.5, exact_corner_radius=1e6)
+    straight = RoadDeparture(road, GEO, 0.5, exact_corner_radius=0.0)
+    for l, dyaw in ((0.0, 0.0), (4.0, 0.2), (-0.5, -0.3)):
+        sample = _on_road(road, 200.0, l, dyaw)
+        assert exact.edge_excess(sample) == pytest.approx(straight.edge_excess(sample),
+                                                          abs=0.013)
