@@ -109,7 +109,7 @@ def _system_spec(args: argparse.Namespace, scenario: Scenario) -> SystemSpec:
         scenario, scenario_file, args.planner, args.planner_profile or "", args.controller,
         fmu, load_mapping(vehicle.fmu_map) if vehicle.fmu_map is not None else None,
         tuple(sorted(vehicle.parameters.items())), geometry, default_fmu_dir(), model_name,
-        vehicle.kind)
+        vehicle.kind, getattr(args, "max_targets", 0))
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -474,6 +474,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                               "planner (default proposed)")
     export.add_argument("--controller", default="stanley", choices=list(CONTROLLERS),
                         help="--to ssp: the planner FMU's lateral controller")
+    export.add_argument("--max-targets", type=_positive(int), default=32,
+                        help="--to ssp: target slots of the planner and traffic FMUs, at least "
+                             "the scenario's targets (default 32)")
     vehicle_options(export)
     export.set_defaults(func=cmd_export)
 

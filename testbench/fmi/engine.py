@@ -57,7 +57,7 @@ from testbench.fmi.ssp import (
     vehicle_output_connections,
     write_ssp,
 )
-from testbench.fmi.traffic import DEFAULT_MAX_TARGETS, EGO_INPUTS, build_traffic_fmu
+from testbench.fmi.traffic import EGO_INPUTS, build_traffic_fmu
 from testbench.run import RunLabels, RunOutcome, write_run
 from testbench.scenario import Scenario
 from testbench.scenario.traffic import SeenSpec, SeenTarget
@@ -78,7 +78,7 @@ class SystemSpec:
     """What the system holds: the scenario (``scenario_file`` as the FMUs read it, and its
     record), the planner, its profile and driver, the vehicle FMU with its signal mapping
     (None: the shipped FMU's), tunable parameters, geometry and names (its model's, and the
-    kind asked for, as run.json records them), and the FMU cache folder."""
+    kind asked for, as run.json records them), the FMU cache folder and the target slots."""
 
     scenario: Scenario
     scenario_file: str
@@ -92,11 +92,15 @@ class SystemSpec:
     fmu_dir: Path
     vehicle_name: str = "vehicle FMU"
     vehicle_label: str = "twotrack-fmu"
+    max_targets: int = 0
 
     @property
     def slots(self) -> int:
-        """Target slots of the planner and traffic FMUs: 32, or every target if more."""
-        return max(DEFAULT_MAX_TARGETS, len(self.scenario.targets))
+        """Target slots of the planner and traffic FMUs: ``max_targets``, at least one per
+        target of the scenario (0: exactly that). Every slot is 8 connections that libcosim
+        moves each step through pythonfmu's per-variable Python calls, so the engine runs
+        with no spare slot; an exported system keeps spare ones for the user's traffic."""
+        return max(self.max_targets, len(self.scenario.targets), 1)
 
 
 def initial_state(scenario: Scenario) -> InitialState:
