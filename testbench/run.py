@@ -69,8 +69,15 @@ def make_planner(
     """The planner ``kind`` (a registered name or ``package.module:Factory``) fitted to the
     vehicle's ``geometry`` (when given), configured with the scenario's overrides and wrapped
     in the planner guard, and its config."""
-    config = scenario.planner_config(kind, default_config(kind, geometry))
+    config = planner_config(kind, scenario, geometry)
     return GuardedPlanner(load_factory(kind).make(config), GuardConfig()), config
+
+
+def planner_config(kind: str, scenario: Scenario, geometry: VehicleGeometry | None = None
+                   ) -> Any:
+    """The config of planner ``kind``: its default fitted to ``geometry`` (when given), with
+    the scenario's overrides applied."""
+    return scenario.planner_config(kind, default_config(kind, geometry))
 
 
 def goal_outcome(scenario: Scenario, result: SimResult) -> tuple[bool | None, float | None]:

@@ -142,11 +142,9 @@ def write_commonroad(scenario: Scenario, trajectories: list[DrivenTrajectory], o
     for k, traj in enumerate(trajectories):
         cr.add_objects(_obstacle(k, traj))
     ego = scenario.ego
-    rx, ry, th, _, _ = road.pose_at(ego.s0)
-    l0 = road.lane_center(ego.lane) + ego.l_offset
-    initial = InitialState(time_step=0, position=np.array([rx - l0 * math.sin(th),
-                                                           ry + l0 * math.cos(th)]),
-                           orientation=th + ego.heading, velocity=ego.start_speed,
+    start = scenario.initial_state(road)
+    initial = InitialState(time_step=0, position=np.array([start.x0, start.y0]),
+                           orientation=start.yaw0, velocity=start.vx0,
                            acceleration=0.0, yaw_rate=0.0, slip_angle=0.0)
     last = round(scenario.duration / DT)
     goal = GoalRegion([CustomState(

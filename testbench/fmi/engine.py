@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from testbench.config.planners import default_config
+from testbench.config.planners import folder_name
 from testbench.fmi.libcosim import Observed, run_ssp
 from testbench.fmi.planner import (
     COMMANDS,
@@ -57,8 +57,8 @@ from testbench.fmi.ssp import (
     vehicle_output_connections,
     write_ssp,
 )
-from testbench.fmi.traffic import EGO_INPUTS, build_traffic_fmu
-from testbench.run import RunLabels, RunOutcome, write_run
+from testbench.fmi.traffic import EGO_INPUTS, build_traffic_fmu, ego_shape
+from testbench.run import RunLabels, RunOutcome, planner_config, write_run
 from testbench.scenario import Scenario
 from testbench.scenario.traffic import SeenSpec, SeenTarget
 from testbench.sim.cosim import LOG_COLUMNS, SimResult
@@ -66,11 +66,10 @@ from testbench.sim.ego_controller import PlanCycle
 from testbench.sim.referee import Referee, Verdict
 from testbench.sim.runfolder import PlanSnapshot
 from vehicle.fmu_map import FmuMapping
-from vehicle.interface import InitialState, VehicleGeometry, VehicleOutputs
+from vehicle.interface import VehicleGeometry, VehicleOutputs
 
 VEHICLE, PLANNER, TRAFFIC = "vehicle", "planner", "traffic"
 """The system's component names."""
-OBSERVED_TARGET = ("x", "y", "yaw", "vx", "vy", "length", "width", "valid")
 
 
 @dataclass(frozen=True)
@@ -103,23 +102,14 @@ class SystemSpec:
         return max(self.max_targets, len(self.scenario.targets), 1)
 
 
-def initial_state(scenario: Scenario) -> InitialState:
-    """The ego's start: on its lane at ``s0``, as the built-in loop places it."""
-    road, ego = scenario.road(), scenario.ego
-    rx, ry, rth, _, _ = road.pose_at(ego.s0)
-    l0 = road.lane_center(ego.lane) + ego.l_offset
-    return InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth), rth + ego.heading,
-                        ego.start_speed)
-
-
 def testbench_system(spec: SystemSpec, record_file: Path | None = None) -> System:
     """The closed loop of ``spec`` as an SSP system; the FMUs are built (or found in the
     cache). ``record_file``: where the planner FMU writes its planning cycles."""
     sc = spec.scenario
     planner_fmu = build_planner_fmu(
         PlannerBuild(spec.planner, spec.planner_profile, spec.controller, spec.slots),
-        spec.fmu_dir / f"planner_{spec.planner.replace(':', '_').replace('.', '_')}_"
-                       f"{spec.controller}_{spec.slots}.fmu")
+        spec.fmu_dir / f"planner_{folder_name(spec.planner)}_{spec.controller}_"
+                       f"{spec.slots}.fmu")
     traffic_fmu = build_traffic_fmu(spec.fmu_dir / f"traffic_{spec.slots}.fmu",
                                     spec.scenario_file, sc.traffic, spec.slots)
     geo = spec.geometry
@@ -128,12 +118,12 @@ def testbench_system(spec: SystemSpec, record_file: Path | None = None) -> Syste
         Parameter("planner_profile", spec.planner_profile),
         Parameter("record_file", str(record_file) if record_file is not None else ""),
         *(Parameter(name, float(getattr(geo, name))) for name in GEOMETRY))
+    shape = ego_shape(geo)
     traffic_parameters = (
         Parameter("scenario_file", spec.scenario_file), Parameter("traffic", sc.traffic),
-        Parameter("ego_length", geo.cg_to_front + geo.cg_to_rear),
-        Parameter("ego_width", geo.width),
-        Parameter("ego_centre_offset", 0.5 * (geo.cg_to_front - geo.cg_to_rear)))
-    vehicle_parameters = (*vehicle_initial_parameters(initial_state(sc), spec.mapping),
+        Parameter("ego_length", shape.length), Parameter("ego_width", shape.width),
+        Parameter("ego_centre_offset", shape.centre_offset))
+    vehicle_parameters = (*vehicle_initial_parameters(sc.initial_state(sc.road()), spec.mapping),
                           *(Parameter(name, value) for name, value in spec.vehicle_parameters))
     targets = tuple(Connection(TRAFFIC, target_input(i, field), PLANNER, target_input(i, field))
                     for i in range(spec.slots) for field in TARGET_INPUTS)
@@ -158,13 +148,12 @@ def planner_observations(slots: int) -> tuple[str, ...]:
     """The planner FMU's variables the engine records: its inputs (the vehicle's outputs
     and the targets) and outputs (commands and the driver's state)."""
     return (*VEHICLE_OUTPUTS, *COMMANDS, *DIAGNOSTICS,
-            *(target_input(i, f) for i in range(slots) for f in OBSERVED_TARGET))
+            *(target_input(i, f) for i in range(slots) for f in TARGET_INPUTS))
 
 
 def run_libcosim(spec: SystemSpec, out_dir: Path) -> RunOutcome:
     """Run the closed loop of ``spec`` in libcosim and write the run folder ``out_dir``."""
     sc = spec.scenario
-    wall0, cpu0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="testbench-libcosim-") as tmp:
         record_file = Path(tmp) / "planner.record"
         system = testbench_system(spec, record_file)
@@ -177,9 +166,7 @@ def run_libcosim(spec: SystemSpec, out_dir: Path) -> RunOutcome:
         record = read_record(record_file) if record_file.is_file() else Record((), ())
     result = observed_result(sc, spec.geometry, observed, list(record.cycles),
                              list(record.snapshots), wall, cpu)
-    labels = RunLabels(spec.planner, sc.planner_config(spec.planner,
-                                                       default_config(spec.planner,
-                                                                      spec.geometry)),
+    labels = RunLabels(spec.planner, planner_config(spec.planner, sc, spec.geometry),
                        spec.vehicle_name, spec.vehicle_label, spec.geometry,
                        spec.controller, "libcosim", "jacobi")
     return write_run(out_dir, sc, result, labels)
@@ -202,9 +189,9 @@ def observed_result(scenario: Scenario, geometry: VehicleGeometry, observed: Obs
     columns = {name: observed[f"{PLANNER}.{name}"] for name in
                (*VEHICLE_OUTPUTS, *COMMANDS, *DIAGNOSTICS)}
     target_values = np.stack([np.stack([observed[f"{PLANNER}.{target_input(i, f)}"]
-                                        for f in OBSERVED_TARGET], axis=1)
+                                        for f in TARGET_INPUTS], axis=1)
                               for i in range(len(ids))], axis=1) if ids \
-        else np.empty((rows, 0, len(OBSERVED_TARGET)))
+        else np.empty((rows, 0, len(TARGET_INPUTS)))
     target_log = np.full((rows, len(ids), 5), np.nan)
     verdict: Verdict | None = None
     n = rows

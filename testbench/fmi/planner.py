@@ -174,15 +174,6 @@ class PlannerStepper:
         self._last_speed = scenario.ego.start_speed
         self.degraded = False  # the vehicle's outputs are not finite: braking blind
 
-    def steps(self, step_size: float) -> int:
-        """Controller steps in a communication step of ``step_size`` (refused unless a whole
-        multiple of the controller period)."""
-        n = round(step_size / self.dt)
-        if n < 1 or abs(n * self.dt - step_size) > 1e-9 * max(1.0, step_size):
-            raise ValueError(f"communication step {step_size:g} s: expected a whole multiple "
-                             f"of the controller period {self.dt:g} s")
-        return n
-
     def step(self, t: float, out: VehicleOutputs,
              slots: Sequence[Sequence[float]]) -> VehicleInputs:
         """One controller step at ``t`` from the vehicle's outputs ``out`` and the target

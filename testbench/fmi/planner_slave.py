@@ -31,7 +31,7 @@ from testbench.fmi.planner import (
     planner_scenario,
     target_input,
 )
-from testbench.fmi.slave_support import guarded
+from testbench.fmi.slave_support import controller_steps, guarded
 from vehicle.interface import VehicleGeometry, VehicleOutputs
 
 
@@ -118,7 +118,7 @@ class TestbenchPlanner(Fmi2Slave):
         assert stepper is not None, "do_step before initialisation"
         out = VehicleOutputs(**self.ego)
         k0 = round(current_time / stepper.dt)
-        for k in range(stepper.steps(step_size)):
+        for k in range(controller_steps(step_size, stepper.dt)):
             inputs = stepper.step((k0 + k) * stepper.dt, out, self.slots)
         if stepper.degraded and not self._warned:
             self.log(f"t = {current_time:.3f} s: vehicle output {out.first_non_finite()} is "

@@ -1,4 +1,6 @@
-"""The guard that keeps a failing call of a pythonfmu slave from corrupting the interpreter.
+"""What the project's pythonfmu slaves share: the count of controller periods in a
+communication step (:func:`controller_steps`), and the guard that keeps a failing call of a
+slave from corrupting the interpreter (:func:`guarded`).
 
 pythonfmu 0.7.0's exported library releases its references to the slave instance, its class
 and its log queue when a slave method raises, and releases them *again* when the master frees
@@ -32,3 +34,13 @@ def guarded(method: _Method) -> _Method:
             raise
 
     return call  # type: ignore[return-value]
+
+
+def controller_steps(step_size: float, dt: float) -> int:
+    """The controller periods ``dt`` [s] in a communication step of ``step_size`` [s]; a
+    step that is not a whole multiple of ``dt`` is refused (ValueError)."""
+    n = round(step_size / dt)
+    if n < 1 or abs(n * dt - step_size) > 1e-9 * max(1.0, step_size):
+        raise ValueError(f"communication step {step_size!r} s: expected a whole multiple of "
+                         f"the controller period {dt!r} s")
+    return n

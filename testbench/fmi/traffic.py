@@ -55,8 +55,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from testbench.fmi.packaging import build_python_fmu
+from testbench.fmi.slave_support import controller_steps
 from testbench.scenario import Scenario, load, shipped
 from testbench.scenario.traffic import TRAFFIC_MODES, MovingBox, Traffic
+from vehicle.interface import VehicleGeometry
 from vehicle.params import BMW5
 
 SLAVE_SOURCE = Path(__file__).with_name("traffic_slave.py")
@@ -82,11 +84,15 @@ class EgoShape:
     centre_offset: float
 
 
+def ego_shape(geometry: VehicleGeometry) -> EgoShape:
+    """The footprint of a vehicle of ``geometry`` as the traffic sees it."""
+    return EgoShape(geometry.cg_to_front + geometry.cg_to_rear, geometry.width,
+                    0.5 * (geometry.cg_to_front - geometry.cg_to_rear))
+
+
 def default_ego_shape() -> EgoShape:
     """The shipped vehicle's footprint."""
-    geo = BMW5.geometry()
-    return EgoShape(geo.cg_to_front + geo.cg_to_rear, geo.width,
-                    0.5 * (geo.cg_to_front - geo.cg_to_rear))
+    return ego_shape(BMW5.geometry())
 
 
 def load_traffic_scenario(scenario_file: str, traffic: str) -> Scenario:
@@ -123,10 +129,7 @@ class TrafficStepper:
     def advance(self, t0: float, h: float, x: float, y: float, yaw: float, vx: float) -> None:
         """Advance from ``t0`` by ``h`` (a whole number of periods ``dt``) with the ego at
         (``x``, ``y``, ``yaw``) rolling at ``vx``."""
-        n = round(h / self.dt)
-        if n < 1 or abs(n * self.dt - h) > 1e-9 * max(1.0, h):
-            raise ValueError(f"communication step {h!r} s: expected a whole multiple of the "
-                             f"controller period {self.dt!r} s")
+        n = controller_steps(h, self.dt)
         k0 = round(t0 / self.dt)
         s = self.ego_s = self.locate(x, y)
         c = self.ego.centre_offset

@@ -8,6 +8,7 @@ file, the dotted key (``targets[1].speed_kmh``) and what was expected.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from testbench.config.overrides import OverrideError, apply_overrides
 from testbench.scenario.goal import Goal
 from testbench.scenario.road import Lane, Road, Segment
 from testbench.scenario.traffic import ReplaySpec, TargetSpec
+from vehicle.interface import InitialState
 
 KMH = 1.0 / 3.6
 
@@ -120,6 +122,16 @@ class Scenario:
     def road(self) -> Road:
         """The scenario's road."""
         return Road(self.segments, self.n_lanes, self.lane_width, self.origin, self.lane_list)
+
+    def initial_state(self, road: Road) -> InitialState:
+        """The ego's start on ``road`` (this scenario's :meth:`road`): on its lane at ``s0``,
+        ``l_offset`` beside the lane's centre, turned ``heading`` from the road, rolling at
+        ``start_speed``."""
+        ego = self.ego
+        rx, ry, th, _, _ = road.pose_at(ego.s0)
+        l0 = road.lane_center(ego.lane) + ego.l_offset
+        return InitialState(rx - l0 * math.sin(th), ry + l0 * math.cos(th), th + ego.heading,
+                            ego.start_speed)
 
     def planner_config(self, kind: str, default: Any) -> Any:
         """``default`` (a planner config) with this scenario's ``[planner.<kind>]`` applied."""

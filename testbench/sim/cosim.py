@@ -24,7 +24,6 @@ which are collected after it.
 from __future__ import annotations
 
 import gc
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,7 +41,7 @@ from testbench.sim.collision import (
 from testbench.sim.ego_controller import EgoController, PlanCycle
 from testbench.sim.referee import Referee
 from testbench.sim.runfolder import PlanSnapshot
-from vehicle.interface import InitialState, Vehicle, VehicleInputs
+from vehicle.interface import Vehicle, VehicleInputs
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "ax", "ay", "steering_wheel_angle",
@@ -119,10 +118,7 @@ class CoSimulation:
         wall0, cpu0 = time.perf_counter(), time.process_time()
         gc.freeze()  # the collector sees the run's own objects only (module docstring)
         try:
-            rx, ry, rth, _, _ = road.pose_at(sc.ego.s0)
-            l0 = road.lane_center(sc.ego.lane) + sc.ego.l_offset
-            out = vehicle.reset(InitialState(rx - l0 * math.sin(rth), ry + l0 * math.cos(rth),
-                                             rth + sc.ego.heading, sc.ego.start_speed))
+            out = vehicle.reset(sc.initial_state(road))
             applied = VehicleInputs(0.0, 0.0, 0.0)  # jacobi: the previous step's command
             jacobi = self.exchange == "jacobi"
             for k in range(n_steps + 1):

@@ -113,7 +113,6 @@ class EgoController:
         # this step's ego state and commands, for the loop's log
         self.s = self.l = self.error = 0.0
         self.pose: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
-        self.inputs = VehicleInputs(0.0, 0.0, 0.0)
 
     @property
     def cycle_starts(self) -> bool:
@@ -132,7 +131,7 @@ class EgoController:
         self.error = tracked.preview(x, y)[0] if tracked is not None else 0.0
         ego_lon = EgoLongitudinal(s, vx, self._front, self._half_width, l)
         gap_config = self.config.gap
-        if self._k % self.plan_every == 0:
+        if self.cycle_starts:
             tracked = self._plan_cycle(t, out, ego_lon, targets)
         self._k += 1
         plan = self.plan
@@ -144,8 +143,7 @@ class EgoController:
                                          self.minimal_risk.decel(rear_threat),
                                          self.selector.in_path,
                                          self.speed.curve_acceleration(vx, tracked, s))
-        self.inputs = inputs = VehicleInputs(steer, accel, brake)
-        return inputs
+        return VehicleInputs(steer, accel, brake)
 
     def _plan_cycle(self, t: float, out: VehicleOutputs, ego_lon: EgoLongitudinal,
                     targets: Sequence[Target | PosedTarget]) -> TrackedPath:

@@ -7,6 +7,8 @@ import math
 import shutil
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +27,7 @@ from testbench.fmi.planner import (
     build_planner_fmu,
     target_input,
 )
-from testbench.fmi.traffic import TARGET_FIELDS, EgoShape, TrafficStepper
+from testbench.fmi.traffic import TARGET_FIELDS, TrafficStepper, ego_shape
 from testbench.run import make_planner
 from testbench.scenario import load
 from testbench.sim.cosim import CoSimulation
@@ -42,13 +44,19 @@ def planner_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return build_planner_fmu(PlannerBuild(max_targets=MAX_TARGETS, path_points=5), out)
 
 
-def _started(fmu: Path, scenario_file: str) -> Driven:
-    """An instance of the planner FMU in initialisation mode, its scenario set."""
+@contextmanager
+def _started(fmu: Path, scenario_file: str) -> Iterator[Driven]:
+    """An instance of the planner FMU in initialisation mode, its scenario set; freed when
+    the block ends (an instance left to the interpreter's exit is freed while it shuts
+    down, which corrupts the heap now and then)."""
     driven = Driven(fmu, "planner")
-    driven.slave.setupExperiment(startTime=0.0)
-    driven.slave.enterInitializationMode()
-    driven.slave.setString([driven.refs["scenario_file"]], [scenario_file])
-    return driven
+    try:
+        driven.slave.setupExperiment(startTime=0.0)
+        driven.slave.enterInitializationMode()
+        driven.slave.setString([driven.refs["scenario_file"]], [scenario_file])
+        yield driven
+    finally:
+        driven.slave.freeInstance()
 
 
 def test_planner_fmu_is_valid(planner_fmu: Path) -> None:
@@ -79,55 +87,53 @@ def test_planner_fmu_gives_the_loops_commands(planner_fmu: Path) -> None:
     assert result.status == "completed"
     log = result.log
     geo = vehicle.geometry
-    traffic = TrafficStepper(scenario, EgoShape(geo.length, geo.width,
-                                                0.5 * (geo.cg_to_front - geo.cg_to_rear)),
-                             MAX_TARGETS)
-    fmu = _started(planner_fmu, "scenario1")
-    fmu.slave.exitInitializationMode()
-    dt = 1.0 / scenario.rates.controller_hz
-    got = []
-    for k in range(log["t"].size):
-        fmu.set({name: float(log[name][k]) for name in VEHICLE_OUTPUTS})
-        fmu.set(_slots(traffic))
-        fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
-        got.append(fmu.get(list(COMMANDS)))
-        traffic.advance(k * dt, dt, *(float(log[n][k]) for n in ("x", "y", "yaw", "vx")))
-    got_arr = np.array(got)
-    want = np.column_stack([log[n] for n in COMMANDS])
-    assert got_arr.shape == want.shape == (901, 3)
-    assert np.abs(got_arr - want).max() < 1e-9
-    assert log["l"][-1] - log["l"][0] > 2.0  # the window covers most of a lane change
-    fmu.close()
+    traffic = TrafficStepper(scenario, ego_shape(geo), MAX_TARGETS)
+    with _started(planner_fmu, "scenario1") as fmu:
+        fmu.slave.exitInitializationMode()
+        dt = 1.0 / scenario.rates.controller_hz
+        got = []
+        for k in range(log["t"].size):
+            fmu.set({name: float(log[name][k]) for name in VEHICLE_OUTPUTS})
+            fmu.set(_slots(traffic))
+            fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+            got.append(fmu.get(list(COMMANDS)))
+            traffic.advance(k * dt, dt, *(float(log[n][k]) for n in ("x", "y", "yaw", "vx")))
+        got_arr = np.array(got)
+        want = np.column_stack([log[n] for n in COMMANDS])
+        assert got_arr.shape == want.shape == (901, 3)
+        assert np.abs(got_arr - want).max() < 1e-9
+        assert log["l"][-1] - log["l"][0] > 2.0  # the window covers most of a lane change
+        fmu.slave.terminate()
 
 
 def test_planner_fmu_survives_nan_states_and_garbage_targets(planner_fmu: Path) -> None:
     """A NaN vehicle state makes the FMU brake with its steering held (a warning, not an
     error); garbage in slots marked invalid changes nothing."""
-    fmu = _started(planner_fmu, "scenario1")
-    fmu.slave.exitInitializationMode()
-    sc = load("scenario1")
-    rx, ry, rth, _, _ = sc.road().pose_at(sc.ego.s0)
-    state = dict.fromkeys(VEHICLE_OUTPUTS, 0.0) | {"x": rx, "y": ry, "yaw": rth,
-                                                   "vx": sc.ego.start_speed}
-    garbage = {target_input(i, f): math.nan if f != "valid" else 0.0
-               for i in range(MAX_TARGETS) for f in TARGET_INPUTS}
-    garbage[target_input(0, "x")] = 1e300
-    dt = 0.01
-    clean = []
-    for k in range(20):
-        fmu.set(state | garbage)
-        fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
-        clean.append(fmu.get(list(COMMANDS)))
-    steer = clean[-1][0]
-    brakes = []
-    for k in range(20, 40):
-        fmu.set(state | {"yaw_rate": math.nan})
-        fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
-        brakes.append(fmu.get(list(COMMANDS)))
-    assert all(b[0] == steer and b[1] == 0.0 for b in brakes)
-    assert brakes[-1][2] > 0.1  # braking, on the speed controller's ramp
-    assert any("yaw_rate" in m and "not finite" in m for m in fmu.log)
-    assert [m for m in fmu.log if "not finite" in m] == [fmu.log[-1]]  # once
+    with _started(planner_fmu, "scenario1") as fmu:
+        fmu.slave.exitInitializationMode()
+        sc = load("scenario1")
+        start = sc.initial_state(sc.road())
+        state = dict.fromkeys(VEHICLE_OUTPUTS, 0.0) | {"x": start.x0, "y": start.y0,
+                                                       "yaw": start.yaw0, "vx": start.vx0}
+        garbage = {target_input(i, f): math.nan if f != "valid" else 0.0
+                   for i in range(MAX_TARGETS) for f in TARGET_INPUTS}
+        garbage[target_input(0, "x")] = 1e300
+        dt = 0.01
+        clean = []
+        for k in range(20):
+            fmu.set(state | garbage)
+            fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+            clean.append(fmu.get(list(COMMANDS)))
+        steer = clean[-1][0]
+        brakes = []
+        for k in range(20, 40):
+            fmu.set(state | {"yaw_rate": math.nan})
+            fmu.slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+            brakes.append(fmu.get(list(COMMANDS)))
+        assert all(b[0] == steer and b[1] == 0.0 for b in brakes)
+        assert brakes[-1][2] > 0.1  # braking, on the speed controller's ramp
+        assert any("yaw_rate" in m and "not finite" in m for m in fmu.log)
+        assert [m for m in fmu.log if "not finite" in m] == [fmu.log[-1]]  # once
 
 
 def test_planner_fmu_refuses_a_bad_scenario_at_initialisation(planner_fmu: Path,
@@ -135,12 +141,12 @@ def test_planner_fmu_refuses_a_bad_scenario_at_initialisation(planner_fmu: Path,
     bad = tmp_path / "bad.toml"
     shutil.copyfile(Path(load("scenario1").path), bad)
     bad.write_text(bad.read_text().replace("duration", "duratoin", 1))
-    fmu = _started(planner_fmu, str(bad))
-    with pytest.raises(FMICallException) as raised:
-        fmu.slave.exitInitializationMode()
-    # pythonfmu turns every exception of a slave into fmi2Fatal; the slave's message first
-    assert raised.value.status == 4
-    assert any(str(bad) in m and "duration: missing" in m for m in fmu.log), fmu.log
+    with _started(planner_fmu, str(bad)) as fmu:
+        with pytest.raises(FMICallException) as raised:
+            fmu.slave.exitInitializationMode()
+        # pythonfmu turns every exception of a slave into fmi2Fatal; the slave's message first
+        assert raised.value.status == 4
+        assert any(str(bad) in m and "duration: missing" in m for m in fmu.log), fmu.log
 
 
 def test_fmu_check_accepts_the_planner_fmu_as_the_vehicles_counterpart(
