@@ -235,7 +235,7 @@ class PosedTarget:
             self._s_hint = float(s[0])
         self.s, self.l, (_, _, th, k, _) = self.road.locate(self.x, self.y, self._s_hint)
         self._s_hint = self.s
-        course = self.yaw + slip if slip else self.yaw
+        course = self.yaw + slip
         self.vs = speed * math.cos(course - th) / (1.0 - k * self.l)
         self.vl = speed * math.sin(course - th)
 
@@ -306,7 +306,7 @@ class SeenTarget(PosedTarget):
             return
         if (length, width) != (self.spec.length, self.spec.width):
             self.spec = SeenSpec(self.spec.id, length, width)
-        self._set_pose(x, y, yaw, math.hypot(vx, vy), math.atan2(vy, vx) if vy else 0.0)
+        self._set_pose(x, y, yaw, math.hypot(vx, vy), math.atan2(vy, vx))
 
 
 TRAFFIC_MODES = ("replay", "reactive")

@@ -1,10 +1,14 @@
-"""Target behaviours: constant speed, speed profile, timed and triggered lane changes."""
+"""Target behaviours: constant speed, speed profile, timed and triggered lane changes; a
+target another simulator reports."""
+
+import math
 
 import pytest
 
 from testbench.scenario.road import Road, Segment
 from testbench.scenario.traffic import (
     LaneChange,
+    SeenTarget,
     SpeedProfile,
     TargetSpec,
     Traffic,
@@ -65,3 +69,21 @@ def test_gap_trigger_cut_in_with_acceleration():
 def test_smooth_step_ends():
     assert smooth_step(0.0) == (0.0, 0.0) and smooth_step(1.0) == (1.0, 0.0)
     assert smooth_step(0.5)[0] == pytest.approx(0.5)
+
+
+def test_a_reported_target_moves_as_its_body_frame_velocity_says():
+    """SeenTarget (a target another simulator reports) on a straight road: heading along
+    the road at 10 m/s has vs = 10, vl = 0; reversing (vx = -10) has vs = -10; heading along
+    the road while sliding left (vx = 0, vy = 3) has vs = 0, vl = 3; a slot reported invalid
+    is not in the scene."""
+    road = Road((Segment.straight(500.0),), 2, 3.5)
+    target = SeenTarget(0, road)
+    for (vx, vy), (vs, vl) in (((10.0, 0.0), (10.0, 0.0)), ((-10.0, 0.0), (-10.0, 0.0)),
+                               ((0.0, 3.0), (0.0, 3.0))):
+        target.see(True, 100.0, 3.5, 0.0, vx, vy, 4.5, 1.8)
+        assert target.present
+        assert (target.s, target.l) == pytest.approx((100.0, 3.5))
+        assert (target.vs, target.vl) == pytest.approx((vs, vl), abs=1e-12)
+    assert target.track().length == 4.5
+    target.see(False, 100.0, 3.5, 0.0, 10.0, 0.0, 4.5, 1.8)
+    assert not target.present and math.isnan(target.s)
